@@ -1,0 +1,167 @@
+//! The v1 model-file schema as serde types. Every table refuses unknown keys.
+
+use serde::Deserialize;
+
+/// The whole file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FileSchema {
+    /// `[model]`
+    pub model: ModelSection,
+    /// `[fluid]`, omitted for a dry arm.
+    pub fluid: Option<FluidSection>,
+    /// `[[link]]`, one per joint, base to tip.
+    #[serde(default)]
+    pub link: Vec<LinkSection>,
+    /// `[tool]`
+    pub tool: Option<ToolSection>,
+    /// `[payload]`
+    pub payload: Option<PayloadSection>,
+}
+
+/// `gravity = 9.81` (along -z of the base) or `gravity = [gx, gy, gz]` (base frame).
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub enum GravitySpec {
+    /// Magnitude, m/s², along -z of the base frame.
+    Magnitude(f64),
+    /// Vector, m/s², base frame.
+    Vector([f64; 3]),
+}
+
+/// `[model]`
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSection {
+    /// Model name.
+    pub name: String,
+    /// `"mdh"` (default), `"dh"` or `"general"`.
+    pub convention: Option<String>,
+    /// Gravity (default 9.81 along -z).
+    pub gravity: Option<GravitySpec>,
+}
+
+/// `[fluid]`
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FluidSection {
+    /// `"seawater"` or `"freshwater"`: defaults for the other keys.
+    pub preset: Option<String>,
+    /// kg/m³
+    pub density: Option<f64>,
+    /// m²/s
+    pub kinematic_viscosity: Option<f64>,
+    /// m/s, base frame
+    pub current: Option<[f64; 3]>,
+}
+
+/// A drag coefficient: a number, or `"dnv"` for `Cd(Re, L/D)` from DNV-RP-C205.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub enum CdSpec {
+    /// Fixed value.
+    Value(f64),
+    /// A rule by name.
+    Rule(String),
+}
+
+/// One cylinder of a link's wet geometry.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderSection {
+    /// First end, link frame, m.
+    pub from: [f64; 3],
+    /// Second end, link frame, m.
+    pub to: [f64; 3],
+    /// m
+    pub diameter: f64,
+    /// Transverse drag coefficient (default 1.2).
+    pub cd: Option<CdSpec>,
+    /// Transverse added-mass coefficient (default 1).
+    pub ca: Option<f64>,
+    /// Axial skin-friction coefficient (default 0).
+    pub cf: Option<f64>,
+}
+
+/// `[[link]]`: the joint's placement, then the link it moves.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkSection {
+    /// Link (and joint) name.
+    pub name: Option<String>,
+    /// `"revolute"` (default) or `"prismatic"`.
+    pub joint: Option<String>,
+    /// D-H `a` (mdh: `a_{i-1}`), m.
+    pub a: Option<f64>,
+    /// D-H `alpha` (mdh: `alpha_{i-1}`), rad.
+    pub alpha: Option<f64>,
+    /// D-H `alpha` in degrees.
+    pub alpha_deg: Option<f64>,
+    /// D-H `d`, m.
+    pub d: Option<f64>,
+    /// D-H `theta` (joint offset), rad.
+    pub theta: Option<f64>,
+    /// D-H `theta` in degrees.
+    pub theta_deg: Option<f64>,
+    /// General placement: joint frame origin in the parent frame, m.
+    pub origin: Option<[f64; 3]>,
+    /// General placement: roll, pitch, yaw (`Rz(y) Ry(p) Rx(r)`), rad.
+    pub rpy: Option<[f64; 3]>,
+    /// The same in degrees.
+    pub rpy_deg: Option<[f64; 3]>,
+    /// General placement: joint axis in the joint frame (default z).
+    pub axis: Option<[f64; 3]>,
+    /// kg
+    pub mass: f64,
+    /// Centre of mass, link frame, m.
+    pub com: Option<[f64; 3]>,
+    /// Inertia about the centre of mass, link axes, kg m².
+    pub inertia: [[f64; 3]; 3],
+    /// Wet geometry.
+    #[serde(default)]
+    pub cylinders: Vec<CylinderSection>,
+    /// Displaced volume, m³ (default: the cylinders').
+    pub volume: Option<f64>,
+    /// Centre of buoyancy, link frame, m (default: the cylinders').
+    pub cob: Option<[f64; 3]>,
+}
+
+/// `[tool]`: a fixed row after the last joint.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ToolSection {
+    /// D-H `a`, m.
+    pub a: Option<f64>,
+    /// D-H `alpha`, rad.
+    pub alpha: Option<f64>,
+    /// D-H `alpha`, degrees.
+    pub alpha_deg: Option<f64>,
+    /// D-H `d`, m.
+    pub d: Option<f64>,
+    /// D-H `theta`, rad.
+    pub theta: Option<f64>,
+    /// D-H `theta`, degrees.
+    pub theta_deg: Option<f64>,
+    /// General placement: origin, m.
+    pub origin: Option<[f64; 3]>,
+    /// General placement: roll, pitch, yaw, rad.
+    pub rpy: Option<[f64; 3]>,
+    /// The same in degrees.
+    pub rpy_deg: Option<[f64; 3]>,
+}
+
+/// `[payload]`: a mass held at the tool frame.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PayloadSection {
+    /// kg
+    pub mass: f64,
+    /// Centre of mass, tool frame, m (default: the tool origin).
+    pub com: Option<[f64; 3]>,
+    /// Inertia about its centre of mass, tool axes, kg m² (default: a point mass).
+    pub inertia: Option<[[f64; 3]; 3]>,
+    /// Displaced volume, m³ (default 0).
+    pub volume: Option<f64>,
+    /// Centre of buoyancy, tool frame, m (default: its centre of mass).
+    pub cob: Option<[f64; 3]>,
+}

@@ -1,0 +1,390 @@
+//! The arm: an immutable [`Model`], built once, and the per-thread workspace [`Data`].
+//!
+//! Bodies are numbered `0..n` in code (body `i` is moved by joint `i`, its parent is `i - 1`,
+//! the base is the parent of body 0); the docs and the model file count links from 1, as
+//! robotics texts do.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::error::{Error, Result};
+use crate::hydro::{cylinder_added_mass, Cylinder, Fluid};
+use crate::spatial::{join, rigid_inertia, Mat3, Mat6, Pose, Vec3, Vec6};
+
+/// Joint type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the joint axis by `q` rad.
+    Revolute,
+    /// Translation along the joint axis by `q` m.
+    Prismatic,
+}
+
+/// A joint: the placement of body `i` in its parent as `pre · J(q + offset) · post`, where
+/// `J` turns about (or slides along) the unit `axis` of the frame after `pre`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    /// Joint name.
+    pub name: String,
+    /// Revolute or prismatic.
+    pub kind: JointKind,
+    /// Fixed placement before the joint's motion.
+    pub pre: Pose,
+    /// Unit joint axis, in the frame after `pre`.
+    pub axis: Vec3,
+    /// Joint offset added to `q` (D-H `theta` of a revolute, `d` of a prismatic joint).
+    pub offset: f64,
+    /// Fixed placement after the joint's motion, ending in the body frame.
+    pub post: Pose,
+    /// Motion subspace `S`, body coordinates (constant): the body's spatial velocity per unit `q̇`.
+    pub s: Vec6,
+}
+
+impl Joint {
+    /// A joint from a general placement: `pre`, then motion about/along `axis`.
+    pub fn general(name: &str, kind: JointKind, pre: Pose, axis: Vec3, offset: f64, post: Pose) -> Self {
+        let axis = axis.normalize();
+        // S is the joint-frame motion [u; 0] (revolute) or [0; u] (prismatic), seen in the
+        // body frame at the end of `post`
+        let sj = match kind {
+            JointKind::Revolute => join(&axis, &Vec3::zeros()),
+            JointKind::Prismatic => join(&Vec3::zeros(), &axis),
+        };
+        let s = post.motion_to_child(&sj);
+        Joint { name: name.into(), kind, pre, axis, offset, post, s }
+    }
+
+    /// Modified D-H row (Craig): `T(i-1,i) = Rx(α) Tx(a) Rz(θ + q) Tz(d)` for a revolute
+    /// joint, `Rx(α) Tx(a) Rz(θ) Tz(d + q)` for a prismatic one.
+    pub fn mdh(name: &str, kind: JointKind, a: f64, alpha: f64, d: f64, theta: f64) -> Self {
+        let base = Pose::rot_x(alpha).then(&Pose::translation(Vec3::new(a, 0.0, 0.0)));
+        match kind {
+            JointKind::Revolute => Self::general(
+                name,
+                kind,
+                base,
+                Vec3::z(),
+                theta,
+                Pose::translation(Vec3::new(0.0, 0.0, d)),
+            ),
+            JointKind::Prismatic => {
+                Self::general(name, kind, base.then(&Pose::rot_z(theta)), Vec3::z(), d, Pose::identity())
+            }
+        }
+    }
+
+    /// Standard D-H row: `T(i-1,i) = Rz(θ + q) Tz(d) Tx(a) Rx(α)` for a revolute joint,
+    /// `Rz(θ) Tz(d + q) Tx(a) Rx(α)` for a prismatic one.
+    pub fn dh(name: &str, kind: JointKind, a: f64, alpha: f64, d: f64, theta: f64) -> Self {
+        let tail = Pose::translation(Vec3::new(a, 0.0, 0.0)).then(&Pose::rot_x(alpha));
+        match kind {
+            JointKind::Revolute => Self::general(
+                name,
+                kind,
+                Pose::identity(),
+                Vec3::z(),
+                theta,
+                Pose::translation(Vec3::new(0.0, 0.0, d)).then(&tail),
+            ),
+            JointKind::Prismatic => Self::general(name, kind, Pose::rot_z(theta), Vec3::z(), d, tail),
+        }
+    }
+
+    /// Placement of the body frame in its parent at joint position `q`.
+    #[inline]
+    pub fn placement(&self, q: f64) -> Pose {
+        let x = q + self.offset;
+        let motion = match self.kind {
+            JointKind::Revolute => Pose::rot_axis(&self.axis, x),
+            JointKind::Prismatic => Pose::translation(x * self.axis),
+        };
+        self.pre.then(&motion).then(&self.post)
+    }
+}
+
+/// A link's mass properties and wet geometry, in its own body frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Link {
+    /// Link name.
+    pub name: String,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Centre of mass, m, body frame.
+    pub com: Vec3,
+    /// Inertia tensor about the centre of mass, kg m², body axes.
+    pub inertia: Mat3,
+    /// Wet geometry for strip theory (may be empty: a dry link).
+    pub cylinders: Vec<Cylinder>,
+    /// Displaced volume, m³ (the cylinders' unless the model file overrides it).
+    pub volume: f64,
+    /// Centre of buoyancy, m, body frame.
+    pub cob: Vec3,
+}
+
+impl Link {
+    /// A dry link with no wet geometry.
+    pub fn dry(name: &str, mass: f64, com: Vec3, inertia: Mat3) -> Self {
+        Link { name: name.into(), mass, com, inertia, cylinders: vec![], volume: 0.0, cob: com }
+    }
+
+    /// Set the wet geometry; volume and centre of buoyancy become the cylinders'.
+    pub fn with_cylinders(mut self, cylinders: Vec<Cylinder>) -> Self {
+        let (v, cob) = cylinders_volume(&cylinders);
+        self.volume = v;
+        self.cob = if v > 0.0 { cob } else { self.com };
+        self.cylinders = cylinders;
+        self
+    }
+}
+
+/// Total volume and centroid of a set of cylinders.
+pub fn cylinders_volume(cylinders: &[Cylinder]) -> (f64, Vec3) {
+    let v: f64 = cylinders.iter().map(Cylinder::volume).sum();
+    let moment: Vec3 = cylinders.iter().map(|c| c.volume() * c.centre()).sum();
+    (v, if v > 0.0 { moment / v } else { Vec3::zeros() })
+}
+
+/// A payload held at the tool frame: its weight follows world gravity.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Payload {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Centre of mass, m, tool frame.
+    pub com: Vec3,
+    /// Inertia about its centre of mass, kg m², tool axes.
+    pub inertia: Mat3,
+    /// Displaced volume, m³ (0: no buoyancy).
+    pub volume: f64,
+    /// Centre of buoyancy, m, tool frame.
+    pub cob: Vec3,
+}
+
+/// What a body contributes, precomputed from the links, payload and fluid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BodyDynamics {
+    /// Rigid spatial inertia of the link about the body origin.
+    pub rigid: Mat6,
+    /// Rigid spatial inertia of the payload (nonzero on the last body only).
+    pub payload: Mat6,
+    /// Added-mass matrix `M_A` (zero in vacuum).
+    pub added: Mat6,
+    /// `rigid + payload`: the rigid part used in the velocity terms.
+    pub rigid_total: Mat6,
+    /// `rigid + payload + added`: the inertia the recursions use.
+    pub inertia: Mat6,
+    /// Link weight as mass and first moment `(m, m c)`.
+    pub weight: (f64, Vec3),
+    /// Payload weight `(m, m c)` in body coordinates.
+    pub payload_weight: (f64, Vec3),
+    /// Displaced fluid of the link `(ρ V, ρ V b)` (zero in vacuum).
+    pub buoyancy: (f64, Vec3),
+    /// Displaced fluid of the payload.
+    pub payload_buoyancy: (f64, Vec3),
+    /// Net `(m - ρV, m c - ρ V b)` of link and payload: the static load, gravity minus buoyancy.
+    pub net: (f64, Vec3),
+}
+
+/// The arm, read-only once built. Everything that changes with the state lives in [`Data`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
+    /// Model name.
+    pub name: String,
+    /// Joints, one per body.
+    pub joints: Vec<Joint>,
+    /// Links, one per body.
+    pub links: Vec<Link>,
+    /// Tool frame in the last body's frame.
+    pub tool: Pose,
+    /// Payload at the tool frame.
+    pub payload: Option<Payload>,
+    /// Gravitational acceleration, m/s², base frame (e.g. `[0, 0, -9.81]`).
+    pub gravity: Vec3,
+    /// The surrounding fluid; `None` for vacuum (or air, whose effects are neglected).
+    pub fluid: Option<Fluid>,
+    /// Per-body dynamics derived from the above.
+    pub bodies: Vec<BodyDynamics>,
+    /// Warnings found while building (suspicious but usable values).
+    pub warnings: Vec<String>,
+}
+
+impl Model {
+    /// Build a model. Checks what the algorithms rely on (at least one joint, one link per
+    /// joint, positive masses, finite values); the model-file loader checks more and says
+    /// where.
+    pub fn new(
+        name: &str,
+        joints: Vec<Joint>,
+        links: Vec<Link>,
+        tool: Pose,
+        payload: Option<Payload>,
+        gravity: Vec3,
+        fluid: Option<Fluid>,
+    ) -> Result<Model> {
+        if joints.is_empty() {
+            return Err(Error::model("link", "a model needs at least one link"));
+        }
+        if joints.len() != links.len() {
+            return Err(Error::model("link", format!("{} joints but {} links", joints.len(), links.len())));
+        }
+        for (i, l) in links.iter().enumerate() {
+            if !(l.mass > 0.0 && l.mass.is_finite()) {
+                return Err(Error::model(format!("link[{}].mass", i + 1), format!("must be positive, got {}", l.mass)));
+            }
+        }
+        let mut m = Model {
+            name: name.into(),
+            joints,
+            links,
+            tool,
+            payload,
+            gravity,
+            fluid,
+            bodies: vec![],
+            warnings: vec![],
+        };
+        m.bodies = m.body_dynamics();
+        Ok(m)
+    }
+
+    /// Number of joints (degrees of freedom).
+    #[inline]
+    pub fn nv(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// A copy of this arm in another fluid (`None`: vacuum/air).
+    pub fn with_fluid(&self, fluid: Option<Fluid>) -> Model {
+        let mut m = self.clone();
+        m.fluid = fluid;
+        m.bodies = m.body_dynamics();
+        m
+    }
+
+    /// A copy with a different payload.
+    pub fn with_payload(&self, payload: Option<Payload>) -> Model {
+        let mut m = self.clone();
+        m.payload = payload;
+        m.bodies = m.body_dynamics();
+        m
+    }
+
+    fn body_dynamics(&self) -> Vec<BodyDynamics> {
+        let n = self.nv();
+        let rho = self.fluid.map_or(0.0, |f| f.density);
+        (0..n)
+            .map(|i| {
+                let link = &self.links[i];
+                let rigid = rigid_inertia(link.mass, &link.com, &link.inertia);
+                let mut added = Mat6::zeros();
+                if rho > 0.0 {
+                    for c in &link.cylinders {
+                        added += cylinder_added_mass(c, rho);
+                    }
+                }
+                let (mut payload, mut payload_weight, mut payload_buoyancy) =
+                    (Mat6::zeros(), (0.0, Vec3::zeros()), (0.0, Vec3::zeros()));
+                if let (true, Some(p)) = (i == n - 1, &self.payload) {
+                    // payload inertia about its centre, expressed in body axes, at the body point
+                    let r = self.tool.r;
+                    let c_body = self.tool.apply(&p.com);
+                    let i_body = r * p.inertia * r.transpose();
+                    payload = rigid_inertia(p.mass, &c_body, &i_body);
+                    payload_weight = (p.mass, p.mass * c_body);
+                    let b_body = self.tool.apply(&p.cob);
+                    payload_buoyancy = (rho * p.volume, rho * p.volume * b_body);
+                }
+                let weight = (link.mass, link.mass * link.com);
+                let buoyancy = (rho * link.volume, rho * link.volume * link.cob);
+                let net = (
+                    weight.0 + payload_weight.0 - buoyancy.0 - payload_buoyancy.0,
+                    weight.1 + payload_weight.1 - buoyancy.1 - payload_buoyancy.1,
+                );
+                let rigid_total = rigid + payload;
+                BodyDynamics {
+                    rigid,
+                    payload,
+                    added,
+                    rigid_total,
+                    inertia: rigid_total + added,
+                    weight,
+                    payload_weight,
+                    buoyancy,
+                    payload_buoyancy,
+                    net,
+                }
+            })
+            .collect()
+    }
+}
+
+/// Gravity wrench `[h × g; m g]` of a mass `m` with first moment `h = m c`, body coordinates.
+#[inline]
+pub fn weight_wrench((m, h): (f64, Vec3), g: &Vec3) -> Vec6 {
+    join(&h.cross(g), &(m * g))
+}
+
+/// Per-thread workspace: everything the algorithms compute. Each field says who fills it.
+#[derive(Clone, Debug)]
+pub struct Data {
+    /// `X_i`: body `i` in its parent, at `q` (kinematics).
+    pub x: Vec<Pose>,
+    /// Body `i` in the base frame (kinematics).
+    pub o: Vec<Pose>,
+    /// Spatial velocity of body `i`, body coordinates (rnea, aba).
+    pub v: Vec<Vec6>,
+    /// Spatial acceleration of body `i`, body coordinates (rnea, aba).
+    pub a: Vec<Vec6>,
+    /// Spatial force transmitted from body `i - 1` to body `i` through joint `i`, body `i`
+    /// coordinates (rnea).
+    pub f: Vec<Vec6>,
+    /// Gravitational acceleration in body `i` coordinates (rnea, aba).
+    pub g: Vec<Vec3>,
+    /// The fluid's velocity (the current) in body `i` coordinates, as a spatial motion
+    /// `[0; u_c]` (rnea, aba).
+    pub c: Vec<Vec6>,
+    /// Joint torques/forces (rnea).
+    pub tau: DVector<f64>,
+    /// Force the base applies to body 0 through joint 1, base coordinates (rnea).
+    pub f_base: Vec6,
+    /// Joint-space mass matrix, added mass included (crba).
+    pub m: DMatrix<f64>,
+    /// Composite (crba) or articulated (aba) inertia of the subtree at body `i`.
+    pub ic: Vec<Mat6>,
+    /// Articulated bias force (aba).
+    pub pa: Vec<Vec6>,
+    /// `U_i = I^A_i S_i` (aba).
+    pub u: Vec<Vec6>,
+    /// `D_i = S_iᵀ U_i` (aba).
+    pub d: Vec<f64>,
+    /// `u_i = τ_i - S_iᵀ p^A_i` (aba).
+    pub uu: Vec<f64>,
+    /// Velocity-product acceleration `v_i ×m S_i q̇_i` (aba).
+    pub cv: Vec<Vec6>,
+    /// Joint accelerations (aba).
+    pub qdd: DVector<f64>,
+}
+
+impl Data {
+    /// A workspace sized for `model`.
+    pub fn new(model: &Model) -> Data {
+        let n = model.nv();
+        Data {
+            x: vec![Pose::identity(); n],
+            o: vec![Pose::identity(); n],
+            v: vec![Vec6::zeros(); n],
+            a: vec![Vec6::zeros(); n],
+            f: vec![Vec6::zeros(); n],
+            g: vec![Vec3::zeros(); n],
+            c: vec![Vec6::zeros(); n],
+            tau: DVector::zeros(n),
+            f_base: Vec6::zeros(),
+            m: DMatrix::zeros(n, n),
+            ic: vec![Mat6::zeros(); n],
+            pa: vec![Vec6::zeros(); n],
+            u: vec![Vec6::zeros(); n],
+            d: vec![0.0; n],
+            uu: vec![0.0; n],
+            cv: vec![Vec6::zeros(); n],
+            qdd: DVector::zeros(n),
+        }
+    }
+}
