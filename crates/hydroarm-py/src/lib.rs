@@ -1,1 +1,534 @@
+//! Thin PyO3 bindings of the hydroarm engine: numpy in, numpy out, the GIL released and the
+//! work spread over rayon for batches. No numerics here: every number comes from the core.
 
+mod args;
+
+use std::sync::Arc;
+
+use hydroarm::algo::batch::for_each_row;
+use hydroarm::algo::TERM_NAMES;
+use hydroarm::spatial::{Pose, Vec3, Vec6};
+use hydroarm::{Data, Error, Model};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use args::{state_args, Rows};
+
+create_exception!(hydroarm, ModelError, PyValueError, "A model file or model that cannot be used.");
+create_exception!(hydroarm, SimulationError, PyRuntimeError, "A simulation that could not go on.");
+
+/// Map an engine error to the Python exception a user expects.
+pub(crate) fn to_py(e: Error) -> PyErr {
+    match e {
+        Error::Model { .. } => ModelError::new_err(e.to_string()),
+        Error::Simulation { .. } => SimulationError::new_err(e.to_string()),
+        _ => PyValueError::new_err(e.to_string()),
+    }
+}
+
+/// A fluid: density (kg/m³), kinematic viscosity (m²/s), uniform current (m/s, base frame).
+#[pyclass(module = "hydroarm", frozen, eq)]
+#[derive(Clone, PartialEq)]
+pub struct Fluid {
+    pub(crate) inner: hydroarm::Fluid,
+}
+
+#[pymethods]
+impl Fluid {
+    #[new]
+    #[pyo3(signature = (density = 1025.0, kinematic_viscosity = 1.19e-6, current = (0.0, 0.0, 0.0)))]
+    fn new(density: f64, kinematic_viscosity: f64, current: (f64, f64, f64)) -> PyResult<Self> {
+        if !(density.is_finite() && density > 0.0) {
+            return Err(PyValueError::new_err(format!("density: must be positive, got {density}")));
+        }
+        if !(kinematic_viscosity.is_finite() && kinematic_viscosity > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "kinematic_viscosity: must be positive, got {kinematic_viscosity}"
+            )));
+        }
+        if ![current.0, current.1, current.2].iter().all(|c| c.is_finite()) {
+            return Err(PyValueError::new_err("current: must be finite"));
+        }
+        Ok(Fluid {
+            inner: hydroarm::Fluid { density, kinematic_viscosity, current: Vec3::new(current.0, current.1, current.2) },
+        })
+    }
+    /// Sea water at 15 °C: 1025 kg/m³, 1.19e-6 m²/s.
+    #[staticmethod]
+    fn seawater() -> Self {
+        Fluid { inner: hydroarm::Fluid::seawater() }
+    }
+    /// Fresh water at 20 °C: 998.2 kg/m³, 1.004e-6 m²/s.
+    #[staticmethod]
+    fn freshwater() -> Self {
+        Fluid { inner: hydroarm::Fluid::freshwater() }
+    }
+    #[getter]
+    fn density(&self) -> f64 {
+        self.inner.density
+    }
+    #[getter]
+    fn kinematic_viscosity(&self) -> f64 {
+        self.inner.kinematic_viscosity
+    }
+    #[getter]
+    fn current(&self) -> (f64, f64, f64) {
+        let c = self.inner.current;
+        (c[0], c[1], c[2])
+    }
+    /// A copy with another current (m/s, base frame).
+    fn with_current(&self, current: (f64, f64, f64)) -> PyResult<Self> {
+        Fluid::new(self.inner.density, self.inner.kinematic_viscosity, current)
+    }
+    fn __repr__(&self) -> String {
+        let c = self.inner.current;
+        format!(
+            "Fluid(density={}, kinematic_viscosity={:e}, current=({}, {}, {}))",
+            self.inner.density, self.inner.kinematic_viscosity, c[0], c[1], c[2]
+        )
+    }
+}
+
+/// A serial arm, read-only: every method computes from the state it is given.
+#[pyclass(module = "hydroarm", frozen)]
+#[derive(Clone)]
+pub struct Arm {
+    pub(crate) model: Arc<Model>,
+    source: Option<String>,
+    file: String,
+}
+
+fn pose_matrix(p: &Pose) -> [[f64; 4]; 4] {
+    let m = p.to_matrix();
+    std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
+}
+
+/// Evaluate a per-state function over one state or a batch; `m` outputs per state.
+fn eval<F>(py: Python<'_>, model: &Model, rows: &Rows, m: usize, f: F) -> PyResult<Vec<f64>>
+where
+    F: Fn(&mut Data, &[&[f64]], &mut [f64]) -> hydroarm::Result<()> + Sync + Send,
+{
+    let mut out = vec![0.0; rows.count * m];
+    if rows.count == 1 {
+        let mut data = Data::new(model);
+        let row: Vec<&[f64]> = rows.arrays.iter().map(|a| a.as_slice()).collect();
+        f(&mut data, &row, &mut out).map_err(to_py)?;
+    } else {
+        let inputs: Vec<(&str, &[f64], usize)> =
+            rows.names.iter().zip(&rows.arrays).zip(&rows.widths).map(|((n, a), w)| (*n, a.as_slice(), *w)).collect();
+        py.allow_threads(|| for_each_row(model, &inputs, &mut out, m, &f)).map_err(to_py)?;
+    }
+    Ok(out)
+}
+
+/// Shape a flat result as `(m,)` or `(N, m)`.
+fn vector_out<'py>(py: Python<'py>, rows: &Rows, m: usize, out: Vec<f64>) -> PyResult<Bound<'py, PyAny>> {
+    if rows.batched {
+        Ok(PyArray1::from_vec(py, out).reshape([rows.count, m])?.into_any())
+    } else {
+        Ok(PyArray1::from_vec(py, out).into_any())
+    }
+}
+
+/// Shape a flat result as `(r, c)` or `(N, r, c)`.
+fn matrix_out<'py>(py: Python<'py>, rows: &Rows, r: usize, c: usize, out: Vec<f64>) -> PyResult<Bound<'py, PyAny>> {
+    let flat = PyArray1::from_vec(py, out);
+    if rows.batched {
+        Ok(flat.reshape([rows.count, r, c])?.into_any())
+    } else {
+        Ok(flat.reshape([r, c])?.into_any())
+    }
+}
+
+/// The external wrenches of one state, if they were given (the fourth input).
+fn fext_rows(x: &[&[f64]]) -> Option<Vec<Vec6>> {
+    x.get(3).map(|f| f.chunks(6).map(Vec6::from_column_slice).collect())
+}
+
+#[pymethods]
+impl Arm {
+    /// Number of joints.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.model.nv()
+    }
+    /// Model name.
+    #[getter]
+    fn name(&self) -> String {
+        self.model.name.clone()
+    }
+    /// Joint names, base to tip.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.model.joints.iter().map(|j| j.name.clone()).collect()
+    }
+    /// Joint types, `"revolute"` or `"prismatic"`.
+    #[getter]
+    fn joint_types(&self) -> Vec<&'static str> {
+        self.model
+            .joints
+            .iter()
+            .map(|j| match j.kind {
+                hydroarm::JointKind::Revolute => "revolute",
+                hydroarm::JointKind::Prismatic => "prismatic",
+            })
+            .collect()
+    }
+    /// The fluid the arm is in, or None (vacuum/air).
+    #[getter]
+    fn fluid(&self) -> Option<Fluid> {
+        self.model.fluid.map(|inner| Fluid { inner })
+    }
+    /// Gravitational acceleration, m/s², base frame.
+    #[getter]
+    fn gravity_vector(&self) -> (f64, f64, f64) {
+        let g = self.model.gravity;
+        (g[0], g[1], g[2])
+    }
+    /// The model file's text, where the arm came from one.
+    #[getter]
+    fn source(&self) -> Option<String> {
+        self.source.clone()
+    }
+    /// The model file's name (a path, `<builtin NAME>` or `<string>`).
+    #[getter]
+    fn file(&self) -> String {
+        self.file.clone()
+    }
+    /// Warnings found while loading (suspicious but usable values).
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.model.warnings.clone()
+    }
+
+    /// Per-link properties as a list of dicts: name, mass, com, inertia, volume, cob,
+    /// cylinders (from, to, diameter, cd, ca, cf), and the 6×6 rigid and added-mass matrices
+    /// about the link origin.
+    fn links<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.model
+            .links
+            .iter()
+            .zip(&self.model.bodies)
+            .map(|(l, b)| {
+                let d = PyDict::new(py);
+                d.set_item("name", &l.name)?;
+                d.set_item("mass", l.mass)?;
+                d.set_item("com", [l.com[0], l.com[1], l.com[2]])?;
+                let i: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|c| l.inertia[(r, c)]));
+                d.set_item("inertia", i)?;
+                d.set_item("volume", l.volume)?;
+                d.set_item("cob", [l.cob[0], l.cob[1], l.cob[2]])?;
+                let cyls = l
+                    .cylinders
+                    .iter()
+                    .map(|c| {
+                        let cd = PyDict::new(py);
+                        cd.set_item("from", [c.from[0], c.from[1], c.from[2]])?;
+                        cd.set_item("to", [c.to[0], c.to[1], c.to[2]])?;
+                        cd.set_item("diameter", c.diameter)?;
+                        match c.cd {
+                            hydroarm::DragCoefficient::Fixed(v) => cd.set_item("cd", v)?,
+                            hydroarm::DragCoefficient::Dnv => cd.set_item("cd", "dnv")?,
+                        }
+                        cd.set_item("ca", c.ca)?;
+                        cd.set_item("cf", c.cf)?;
+                        Ok(cd)
+                    })
+                    .collect::<PyResult<Vec<_>>>()?;
+                d.set_item("cylinders", cyls)?;
+                let six = |m: &hydroarm::spatial::Mat6| -> [[f64; 6]; 6] {
+                    std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
+                };
+                d.set_item("rigid_inertia", six(&b.rigid))?;
+                d.set_item("added_mass", six(&b.added))?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// The payload as a dict (mass, com, inertia, volume, cob), or None.
+    fn payload<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        self.model
+            .payload
+            .as_ref()
+            .map(|p| {
+                let d = PyDict::new(py);
+                d.set_item("mass", p.mass)?;
+                d.set_item("com", [p.com[0], p.com[1], p.com[2]])?;
+                let i: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|c| p.inertia[(r, c)]));
+                d.set_item("inertia", i)?;
+                d.set_item("volume", p.volume)?;
+                d.set_item("cob", [p.cob[0], p.cob[1], p.cob[2]])?;
+                Ok(d)
+            })
+            .transpose()
+    }
+
+    /// A copy of the arm in `fluid` (a `Fluid`), or in vacuum/air (`None`).
+    #[pyo3(signature = (fluid))]
+    fn with_fluid(&self, fluid: Option<Fluid>) -> Arm {
+        Arm {
+            model: Arc::new(self.model.with_fluid(fluid.map(|f| f.inner))),
+            source: self.source.clone(),
+            file: self.file.clone(),
+        }
+    }
+
+    /// A copy of the arm without its payload.
+    fn without_payload(&self) -> Arm {
+        Arm { model: Arc::new(self.model.with_payload(None)), source: self.source.clone(), file: self.file.clone() }
+    }
+
+    /// Joint torques `τ = D'(q) q̈ + H(q, q̇) + G(q) + T(q, q̇) - Σ Jᵢᵀ fextᵢ`.
+    #[pyo3(signature = (q, qd, qdd, fext = None))]
+    fn inverse_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+        fext: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.model.nv();
+        let mut rows = state_args(py, &[("q", q), ("qd", qd), ("qdd", qdd)], n)?;
+        args::add_fext(py, &mut rows, fext, n)?;
+        let out = eval(py, &self.model, &rows, n, |data, x, out| {
+            let fr = fext_rows(x);
+            let tau = hydroarm::rnea(&self.model, data, x[0], x[1], x[2], fr.as_deref(), hydroarm::Terms::ALL)?;
+            out.copy_from_slice(tau);
+            Ok(())
+        })?;
+        vector_out(py, &rows, n, out)
+    }
+
+    /// The joint-space mass matrix `D'(q)`, added mass included: `(n, n)` or `(N, n, n)`.
+    fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.model.nv();
+        let rows = state_args(py, &[("q", q)], n)?;
+        let out = eval(py, &self.model, &rows, n * n, |data, x, out| {
+            let m = hydroarm::mass_matrix(&self.model, data, x[0])?;
+            // row-major
+            for r in 0..n {
+                for c in 0..n {
+                    out[r * n + c] = m[(r, c)];
+                }
+            }
+            Ok(())
+        })?;
+        matrix_out(py, &rows, n, n, out)
+    }
+
+    /// Joint accelerations `q̈` under torques `tau` (articulated-body algorithm).
+    #[pyo3(signature = (q, qd, tau, fext = None))]
+    fn forward_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+        fext: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.model.nv();
+        let mut rows = state_args(py, &[("q", q), ("qd", qd), ("tau", tau)], n)?;
+        args::add_fext(py, &mut rows, fext, n)?;
+        let out = eval(py, &self.model, &rows, n, |data, x, out| {
+            let fr = fext_rows(x);
+            let qdd = hydroarm::forward_dynamics(&self.model, data, x[0], x[1], x[2], fr.as_deref())?;
+            out.copy_from_slice(qdd);
+            Ok(())
+        })?;
+        vector_out(py, &rows, n, out)
+    }
+
+    /// `G(q)`: torques holding the arm still against weight and buoyancy (payload included).
+    fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.model.nv();
+        let rows = state_args(py, &[("q", q)], n)?;
+        let out = eval(py, &self.model, &rows, n, |data, x, out| {
+            out.copy_from_slice(hydroarm::gravity(&self.model, data, x[0])?);
+            Ok(())
+        })?;
+        vector_out(py, &rows, n, out)
+    }
+
+    /// `H(q, q̇)`: Coriolis and centrifugal torques, rigid and added mass; no weight, no drag.
+    fn bias<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.model.nv();
+        let rows = state_args(py, &[("q", q), ("qd", qd)], n)?;
+        let out = eval(py, &self.model, &rows, n, |data, x, out| {
+            out.copy_from_slice(hydroarm::bias(&self.model, data, x[0], x[1])?);
+            Ok(())
+        })?;
+        vector_out(py, &rows, n, out)
+    }
+
+    /// `T(q, q̇)`: torques overcoming strip-theory drag (zero in vacuum).
+    fn drag<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.model.nv();
+        let rows = state_args(py, &[("q", q), ("qd", qd)], n)?;
+        let out = eval(py, &self.model, &rows, n, |data, x, out| {
+            out.copy_from_slice(hydroarm::drag(&self.model, data, x[0], x[1])?);
+            Ok(())
+        })?;
+        vector_out(py, &rows, n, out)
+    }
+
+    /// Wrench `[moment; force]` the arm applies to its base (the vehicle), base frame, about
+    /// the base origin: `(6,)` or `(N, 6)`.
+    fn base_wrench<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.model.nv();
+        let rows = state_args(py, &[("q", q), ("qd", qd), ("qdd", qdd)], n)?;
+        let out = eval(py, &self.model, &rows, 6, |data, x, out| {
+            let w = hydroarm::base_wrench(&self.model, data, x[0], x[1], x[2])?;
+            out.copy_from_slice(w.as_slice());
+            Ok(())
+        })?;
+        vector_out(py, &rows, 6, out)
+    }
+
+    /// Poses (4×4, base frame) of every link frame and then the tool frame: `(n+1, 4, 4)`
+    /// or `(N, n+1, 4, 4)`.
+    fn forward_kinematics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.model.nv();
+        let rows = state_args(py, &[("q", q)], n)?;
+        let out = eval(py, &self.model, &rows, (n + 1) * 16, |data, x, out| {
+            let tool = hydroarm::forward_kinematics(&self.model, data, x[0])?;
+            for (k, p) in data.o.iter().chain(std::iter::once(&tool)).enumerate() {
+                let m = pose_matrix(p);
+                for r in 0..4 {
+                    out[k * 16 + r * 4..k * 16 + r * 4 + 4].copy_from_slice(&m[r]);
+                }
+            }
+            Ok(())
+        })?;
+        let flat = PyArray1::from_vec(py, out);
+        if rows.batched {
+            Ok(flat.reshape([rows.count, n + 1, 4, 4])?.into_any())
+        } else {
+            Ok(flat.reshape([n + 1, 4, 4])?.into_any())
+        }
+    }
+
+    /// The tool frame's pose (4×4, base frame): `(4, 4)` or `(N, 4, 4)`.
+    fn tool_pose<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.model.nv();
+        let rows = state_args(py, &[("q", q)], n)?;
+        let out = eval(py, &self.model, &rows, 16, |data, x, out| {
+            let m = pose_matrix(&hydroarm::forward_kinematics(&self.model, data, x[0])?);
+            for r in 0..4 {
+                out[r * 4..r * 4 + 4].copy_from_slice(&m[r]);
+            }
+            Ok(())
+        })?;
+        matrix_out(py, &rows, 4, 4, out)
+    }
+
+    /// Geometric Jacobian of the tool frame, base frame, rows `[ω; v]`: `(6, n)` or `(N, 6, n)`.
+    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.model.nv();
+        let rows = state_args(py, &[("q", q)], n)?;
+        let out = eval(py, &self.model, &rows, 6 * n, |data, x, out| {
+            let j = hydroarm::jacobian(&self.model, data, x[0])?;
+            for r in 0..6 {
+                for c in 0..n {
+                    out[r * n + c] = j[(r, c)];
+                }
+            }
+            Ok(())
+        })?;
+        matrix_out(py, &rows, 6, n, out)
+    }
+
+    /// The torques split by origin: a dict of name → `(n,)` or `(N, n)` arrays, names
+    /// `rigid_inertia, rigid_coriolis, gravity, buoyancy, added_mass, drag, payload`; they
+    /// sum to `inverse_dynamics`.
+    fn torque_terms<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.model.nv();
+        let k = TERM_NAMES.len();
+        let rows = state_args(py, &[("q", q), ("qd", qd), ("qdd", qdd)], n)?;
+        let out = eval(py, &self.model, &rows, k * n, |data, x, out| {
+            let t = hydroarm::torque_terms(&self.model, data, x[0], x[1], x[2])?;
+            for (p, part) in t.parts.iter().enumerate() {
+                out[p * n..(p + 1) * n].copy_from_slice(part);
+            }
+            Ok(())
+        })?;
+        // out is (N, k, n); hand back one (N, n) array per part
+        let d = PyDict::new(py);
+        for (p, name) in TERM_NAMES.iter().enumerate() {
+            let part: Vec<f64> = (0..rows.count).flat_map(|r| out[(r * k + p) * n..(r * k + p + 1) * n].iter().copied()).collect();
+            d.set_item(*name, vector_out(py, &rows, n, part)?)?;
+        }
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        let fluid = match &self.model.fluid {
+            Some(f) => format!("fluid density {} kg/m³", f.density),
+            None => "dry".into(),
+        };
+        format!("<hydroarm.Arm '{}': {} joints, {}>", self.model.name, self.model.nv(), fluid)
+    }
+}
+
+/// Load a model: a built-in name (`"lin2010"`) or a path to a `.toml` model file.
+#[pyfunction]
+fn load(model: &str) -> PyResult<Arm> {
+    let (text, file) = hydroarm::io::read_source(model).map_err(to_py)?;
+    let m = hydroarm::io::load_str(&text, &file).map_err(to_py)?;
+    Ok(Arm { model: Arc::new(m), source: Some(text), file })
+}
+
+/// Load a model from TOML text; `name` labels it in error messages.
+#[pyfunction]
+#[pyo3(signature = (text, name = "<string>"))]
+fn loads(text: &str, name: &str) -> PyResult<Arm> {
+    let m = hydroarm::io::load_str(text, name).map_err(to_py)?;
+    Ok(Arm { model: Arc::new(m), source: Some(text.to_string()), file: name.to_string() })
+}
+
+/// Names of the built-in models.
+#[pyfunction]
+fn builtin_models() -> Vec<&'static str> {
+    hydroarm::io::BUILTIN.iter().map(|(n, _)| *n).collect()
+}
+
+/// The text of a built-in model file.
+#[pyfunction]
+fn builtin_source(name: &str) -> PyResult<String> {
+    hydroarm::io::BUILTIN
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, t)| t.to_string())
+        .ok_or_else(|| ModelError::new_err(format!("{name}: not a built-in model")))
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add_class::<Arm>()?;
+    m.add_class::<Fluid>()?;
+    m.add("ModelError", py.get_type::<ModelError>())?;
+    m.add("SimulationError", py.get_type::<SimulationError>())?;
+    m.add("TERM_NAMES", TERM_NAMES.to_vec())?;
+    m.add_function(wrap_pyfunction!(load, m)?)?;
+    m.add_function(wrap_pyfunction!(loads, m)?)?;
+    m.add_function(wrap_pyfunction!(builtin_models, m)?)?;
+    m.add_function(wrap_pyfunction!(builtin_source, m)?)?;
+    Ok(())
+}

@@ -16,7 +16,7 @@ pub use aba::forward_dynamics;
 pub use crba::mass_matrix;
 pub use kinematics::{forward_kinematics, jacobian, tool_pose};
 pub use rnea::{base_wrench, bias, drag, gravity, inverse_dynamics, rnea, Terms};
-pub use terms::{torque_terms, TorqueTerms};
+pub use terms::{torque_terms, TorqueTerms, TERM_NAMES};
 
 /// Check that `x` has `n` entries, all finite.
 pub(crate) fn check_len(arg: &str, x: &[f64], n: usize) -> Result<()> {

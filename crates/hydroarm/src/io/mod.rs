@@ -18,14 +18,26 @@ pub use schema::{CdSpec, CylinderSection, FileSchema, FluidSection, GravitySpec,
 /// Built-in example models, by name: `(name, TOML text)`.
 pub const BUILTIN: &[(&str, &str)] = &[("lin2010", include_str!("../../../../examples/lin2010.toml"))];
 
-/// Load a built-in example by name.
-pub fn load_builtin(name: &str) -> Result<Model> {
-    match BUILTIN.iter().find(|(n, _)| *n == name) {
-        Some((n, text)) => load_str(text, &format!("<builtin {n}>")),
+/// The text and the file label of a built-in name or a path: a name without a path
+/// separator or `.toml` that is not an existing file is looked up among the built-ins.
+pub fn read_source(name_or_path: &str) -> Result<(String, String)> {
+    let p = Path::new(name_or_path);
+    if p.exists() || name_or_path.contains('/') || name_or_path.ends_with(".toml") {
+        let file = p.display().to_string();
+        let text = std::fs::read_to_string(p).map_err(|e| Error::Model {
+            file: file.clone(),
+            line: None,
+            field: String::new(),
+            message: format!("cannot read: {e}"),
+        })?;
+        return Ok((text, file));
+    }
+    match BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
+        Some((n, text)) => Ok((text.to_string(), format!("<builtin {n}>"))),
         None => {
             let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
             Err(Error::Model {
-                file: name.into(),
+                file: name_or_path.into(),
                 line: None,
                 field: String::new(),
                 message: format!("no such file, and not a built-in model (built-in: {})", names.join(", ")),
@@ -34,27 +46,15 @@ pub fn load_builtin(name: &str) -> Result<Model> {
     }
 }
 
-/// Load a model file from a path.
-pub fn load_path(path: &Path) -> Result<Model> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Model {
-        file: file.clone(),
-        line: None,
-        field: String::new(),
-        message: format!("cannot read: {e}"),
-    })?;
+/// Load a built-in name or a path (see [`read_source`]).
+pub fn load(name_or_path: &str) -> Result<Model> {
+    let (text, file) = read_source(name_or_path)?;
     load_str(&text, &file)
 }
 
-/// Load a built-in name or a path: a name without a path separator or `.toml` that is not
-/// an existing file is looked up among the built-ins.
-pub fn load(name_or_path: &str) -> Result<Model> {
-    let p = Path::new(name_or_path);
-    if p.exists() || name_or_path.contains('/') || name_or_path.ends_with(".toml") {
-        load_path(p)
-    } else {
-        load_builtin(name_or_path)
-    }
+/// Load a built-in example by name.
+pub fn load_builtin(name: &str) -> Result<Model> {
+    load(name)
 }
 
 /// Parse and validate model-file text; `file` names it in errors.

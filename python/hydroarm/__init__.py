@@ -1,0 +1,54 @@
+"""hydroarm: dynamics and simulation of underwater manipulators.
+
+Load an arm, put it in water, ask for its torques::
+
+    import hydroarm as ha
+    arm = ha.load("lin2010")                 # the seed arm, in sea water
+    dry = arm.with_fluid(None)               # the same arm in air
+    tau = arm.inverse_dynamics(q, qd, qdd)   # (n,) or (N, n)
+
+Units are SI, angles radians; frames and sign conventions are in ``docs/notation.md``.
+"""
+
+from ._core import (
+    TERM_NAMES,
+    Arm,
+    Fluid,
+    ModelError,
+    SimulationError,
+    builtin_models,
+    builtin_source,
+    load,
+    loads,
+)
+
+__version__ = "0.1.0"
+
+#: Sea water at 15 °C (1025 kg/m³, 1.19e-6 m²/s).
+SEAWATER = Fluid.seawater()
+#: Fresh water at 20 °C (998.2 kg/m³, 1.004e-6 m²/s).
+FRESHWATER = Fluid.freshwater()
+
+__all__ = [
+    "Arm",
+    "Fluid",
+    "ModelError",
+    "SimulationError",
+    "SEAWATER",
+    "FRESHWATER",
+    "TERM_NAMES",
+    "builtin_models",
+    "builtin_source",
+    "load",
+    "loads",
+    "symbolic",
+]
+
+
+def __getattr__(name):
+    # SymPy is heavy: import the symbolic layer on first use of ``ha.symbolic``.
+    if name == "symbolic":
+        import importlib
+
+        return importlib.import_module(".symbolic", __name__)
+    raise AttributeError(f"module 'hydroarm' has no attribute {name!r}")
