@@ -249,6 +249,37 @@ impl Arm {
             .collect()
     }
 
+    /// Per-joint placement as a list of dicts: name, type, `pre` (4×4), `axis` (unit, in the
+    /// frame after `pre`), `offset`, `post` (4×4), and `S` (the motion subspace, body frame,
+    /// `[ω; v]`). Body `i` sits in its parent at `pre · J(q + offset) · post`.
+    fn joints<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.model
+            .joints
+            .iter()
+            .map(|j| {
+                let d = PyDict::new(py);
+                d.set_item("name", &j.name)?;
+                let kind = match j.kind {
+                    hydroarm::JointKind::Revolute => "revolute",
+                    hydroarm::JointKind::Prismatic => "prismatic",
+                };
+                d.set_item("type", kind)?;
+                d.set_item("pre", pose_matrix(&j.pre))?;
+                d.set_item("axis", [j.axis[0], j.axis[1], j.axis[2]])?;
+                d.set_item("offset", j.offset)?;
+                d.set_item("post", pose_matrix(&j.post))?;
+                d.set_item("S", j.s.as_slice().to_vec())?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// The tool frame in the last link's frame (4×4).
+    #[getter]
+    fn tool(&self) -> [[f64; 4]; 4] {
+        pose_matrix(&self.model.tool)
+    }
+
     /// The payload as a dict (mass, com, inertia, volume, cob), or None.
     fn payload<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         self.model

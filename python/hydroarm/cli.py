@@ -1,0 +1,67 @@
+"""The ``hydroarm`` command line: ``info``, ``simulate``, ``derive``.
+
+Each subcommand lives in ``hydroarm/commands/<name>.py`` with two functions,
+``add_arguments(parser)`` and ``run(args) -> int``. Errors a user can fix (a bad model file,
+bad options) print one line to stderr and exit with status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+COMMANDS = {
+    "info": "print a model's joints, masses, volumes, weight and buoyancy",
+    "simulate": "simulate the arm tracking a reference in air and in water; write CSV, plots, summary",
+    "derive": "derive the closed-form dynamics D'(q), H(q, qd), G(q), T(q, qd) and export them",
+}
+
+
+class UsageError(Exception):
+    """A user error with a one-line message (exit status 2)."""
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="hydroarm", description="Dynamics and simulation of underwater manipulators.")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name, help_text in COMMANDS.items():
+        sp = sub.add_parser(name, help=help_text, description=help_text)
+        try:
+            module = importlib.import_module(f"hydroarm.commands.{name}")
+        except ModuleNotFoundError as e:
+            if e.name != f"hydroarm.commands.{name}":
+                raise
+            continue
+        module.add_arguments(sp)
+        sp.set_defaults(_module=module)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    from . import ModelError, SimulationError
+
+    parser = _parser()
+    args = parser.parse_args(argv)
+    module = getattr(args, "_module", None)
+    if module is None:
+        print(f"hydroarm: the '{args.command}' command is not available in this build", file=sys.stderr)
+        return 2
+    try:
+        return int(module.run(args) or 0)
+    except (ModelError, UsageError) as e:
+        print(f"hydroarm: error: {e}", file=sys.stderr)
+        return 2
+    except SimulationError as e:
+        print(f"hydroarm: simulation failed: {e}", file=sys.stderr)
+        return 1
+    except ValueError as e:
+        print(f"hydroarm: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("hydroarm: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Subcommands of the hydroarm CLI: one module each (see hydroarm.cli)."""
