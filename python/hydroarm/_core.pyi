@@ -1,0 +1,165 @@
+"""Type stubs of the compiled engine (``hydroarm._core``), re-exported by ``hydroarm``.
+
+Conventions used throughout (``docs/notation.md``):
+
+- SI units: m, kg, s, N, N·m; angles in radians.
+- ``n`` is the number of joints. A state argument is ``(n,)`` for one state or ``(N, n)`` for
+  a batch of ``N`` states; the result then has a leading ``N`` too. Batches run in parallel
+  with the GIL released.
+- Spatial vectors are ``[angular; linear]``. "Base frame" is the frame the arm is mounted in
+  (gravity and current are given in it).
+- Arguments must be real numbers (int or float arrays, lists); any other dtype, a wrong
+  shape or a non-finite value raises ``ValueError`` naming the argument.
+"""
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+TERM_NAMES: list[str]
+"""Names of the parts of :meth:`Arm.torque_terms`, in order."""
+
+class ModelError(ValueError):
+    """A model file or model that cannot be used: the message names the file, the line, the
+    field and the fault."""
+
+class SimulationError(RuntimeError):
+    """A simulation that could not go on (for example a state that stopped being finite):
+    the message names the time and the joint."""
+
+class Fluid:
+    """A fluid at rest or in a uniform, steady current.
+
+    ``density`` in kg/m³, ``kinematic_viscosity`` in m²/s (used where a drag coefficient
+    follows the Reynolds number), ``current`` in m/s in the base frame. The defaults are sea
+    water at 15 °C with no current.
+    """
+
+    def __init__(
+        self,
+        density: float = 1025.0,
+        kinematic_viscosity: float = 1.19e-6,
+        current: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    ) -> None: ...
+    @staticmethod
+    def seawater() -> Fluid:
+        """Sea water at 15 °C: 1025 kg/m³, 1.19e-6 m²/s, no current."""
+    @staticmethod
+    def freshwater() -> Fluid:
+        """Fresh water at 20 °C: 998.2 kg/m³, 1.004e-6 m²/s, no current."""
+    @property
+    def density(self) -> float:
+        """kg/m³."""
+    @property
+    def kinematic_viscosity(self) -> float:
+        """m²/s."""
+    @property
+    def current(self) -> tuple[float, float, float]:
+        """m/s, base frame."""
+    def with_current(self, current: tuple[float, float, float]) -> Fluid:
+        """A copy with another current (m/s, base frame)."""
+
+class Arm:
+    """A serial arm, read-only. Get one with :func:`load` or :func:`loads`; every method
+    computes from the state it is given and leaves the arm unchanged."""
+
+    @property
+    def dof(self) -> int:
+        """Number of joints ``n``."""
+    @property
+    def name(self) -> str:
+        """Model name."""
+    @property
+    def joint_names(self) -> list[str]:
+        """Joint names, base to tip."""
+    @property
+    def joint_types(self) -> list[str]:
+        """``"revolute"`` (q in rad) or ``"prismatic"`` (q in m), base to tip."""
+    @property
+    def fluid(self) -> Fluid | None:
+        """The fluid the arm is in; None for vacuum or air (whose forces are neglected)."""
+    @property
+    def gravity_vector(self) -> tuple[float, float, float]:
+        """Gravitational acceleration, m/s², base frame."""
+    @property
+    def source(self) -> str | None:
+        """The model file's TOML text."""
+    @property
+    def file(self) -> str:
+        """The model file: a path, ``<builtin NAME>`` or the name given to :func:`loads`."""
+    @property
+    def warnings(self) -> list[str]:
+        """Suspicious but usable values found at load (each names its field)."""
+    @property
+    def tool(self) -> list[list[float]]:
+        """The tool frame in the last link's frame, 4×4 homogeneous transform."""
+    def links(self) -> list[dict[str, Any]]:
+        """Per link: ``name``, ``mass`` (kg), ``com`` (m, link frame), ``inertia`` (kg m²,
+        about the centre of mass, link axes), ``volume`` (m³), ``cob`` (m, link frame),
+        ``cylinders`` (``from``, ``to``, ``diameter``, ``cd``, ``ca``, ``cf``), and the 6×6
+        ``rigid_inertia`` and ``added_mass`` about the link origin, ``[angular; linear]``."""
+    def joints(self) -> list[dict[str, Any]]:
+        """Per joint: ``name``, ``type``, ``pre`` and ``post`` (4×4), ``axis`` (unit, in the
+        frame after ``pre``), ``offset`` and ``S`` (motion subspace, link frame). Link ``i``
+        sits in its parent at ``pre · J(q + offset) · post``."""
+    def payload(self) -> dict[str, Any] | None:
+        """The payload at the tool frame: ``mass``, ``com``, ``inertia``, ``volume``, ``cob``
+        (tool frame), or None."""
+    def with_fluid(self, fluid: Fluid | None) -> Arm:
+        """A copy of the arm in ``fluid``, or in vacuum/air with ``None``."""
+    def without_payload(self) -> Arm:
+        """A copy of the arm without its payload."""
+    def inverse_dynamics(
+        self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, fext: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """Joint torques (N·m) or forces (N), ``tau = D'(q) qdd + H(q, qd) + G(q) + T(q, qd)``:
+        rigid links, payload, buoyancy, added mass and drag, relative to the current.
+        ``fext`` are external wrenches ``[moment; force]`` on each link, link frame, about
+        the link origin: ``(n, 6)`` (or ``(N, n, 6)`` for a batch)."""
+    def mass_matrix(self, q: ArrayLike) -> NDArray[np.float64]:
+        """The joint-space mass matrix ``D'(q)`` with the added mass, ``(n, n)`` (or
+        ``(N, n, n)``); symmetric positive definite."""
+    def forward_dynamics(
+        self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike, fext: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """Joint accelerations under ``tau`` (articulated-body algorithm, added mass inside
+        the articulated inertias)."""
+    def gravity(self, q: ArrayLike) -> NDArray[np.float64]:
+        """``G(q)``: torques that hold the arm still against weight and buoyancy, payload
+        included."""
+    def bias(self, q: ArrayLike, qd: ArrayLike) -> NDArray[np.float64]:
+        """``H(q, qd)``: Coriolis and centrifugal torques of the rigid links and the added
+        mass (in a current, the added-mass terms in the relative velocity remain at
+        ``qd = 0``). No weight, no drag."""
+    def drag(self, q: ArrayLike, qd: ArrayLike) -> NDArray[np.float64]:
+        """``T(q, qd)``: torques that overcome strip-theory drag (zero in vacuum)."""
+    def base_wrench(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> NDArray[np.float64]:
+        """The wrench ``[moment; force]`` (N·m, N) the arm applies to the vehicle it is
+        mounted on, base frame, about the base origin: ``(6,)`` or ``(N, 6)``."""
+    def forward_kinematics(self, q: ArrayLike) -> NDArray[np.float64]:
+        """Poses of every link frame, then the tool frame, in the base frame: 4×4
+        homogeneous transforms, ``(n + 1, 4, 4)`` (or ``(N, n + 1, 4, 4)``)."""
+    def tool_pose(self, q: ArrayLike) -> NDArray[np.float64]:
+        """The tool frame in the base frame, ``(4, 4)`` (or ``(N, 4, 4)``)."""
+    def jacobian(self, q: ArrayLike) -> NDArray[np.float64]:
+        """Geometric Jacobian of the tool frame, base frame, rows ``[ω; v]`` (angular
+        velocity, velocity of the tool origin): ``(6, n)`` (or ``(N, 6, n)``)."""
+    def torque_terms(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> dict[str, NDArray[np.float64]]:
+        """The torques by origin, summing to :meth:`inverse_dynamics`: ``rigid_inertia``
+        (``M(q) qdd`` of the links), ``rigid_coriolis``, ``gravity`` (the links' weight),
+        ``buoyancy`` (the links'), ``added_mass`` (all its terms), ``drag`` and ``payload``
+        (its inertia, weight and buoyancy). Each ``(n,)`` or ``(N, n)``."""
+
+def load(model: str) -> Arm:
+    """Load a built-in model by name (``"lin2010"``) or a ``.toml`` model file by path.
+    Raises :class:`ModelError` naming the file, line, field and fault."""
+
+def loads(text: str, name: str = "<string>") -> Arm:
+    """Load a model from TOML text; ``name`` labels it in error messages."""
+
+def builtin_models() -> list[str]:
+    """Names of the built-in models."""
+
+def builtin_source(name: str) -> str:
+    """The TOML text of a built-in model."""
