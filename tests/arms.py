@@ -1,0 +1,399 @@
+"""Random serial arms for tests and benchmarks, as model files (TOML text), plus the same arm
+built independently of hydroarm for the peers (Pinocchio, MuJoCo).
+
+An :class:`ArmSpec` holds what a v1 model file says: the D-H row of each joint, each link's
+mass, centre of mass and inertia (link frame, SI), optional cylinders, the tool row, an
+optional payload, gravity and an optional fluid. ``spec.to_toml()`` writes it as a model file
+for ``ha.loads``; ``ArmSpec.from_toml`` reads one back (so ``arm.source`` of a built-in model
+can be rebuilt for a peer). :func:`random_arm` draws one.
+
+The D-H rows are turned into homogeneous transforms here, from the formulas themselves, not
+from hydroarm (so a peer built from them checks the convention too):
+
+- ``"mdh"`` (Craig, modified): ``T(i-1,i) = Rx(alpha) Tx(a) Rz(theta + q) Tz(d)``;
+- ``"dh"`` (standard): ``T(i-1,i) = Rz(theta + q) Tz(d) Tx(a) Rx(alpha)``;
+- a prismatic joint moves ``d + q`` instead of ``theta + q``.
+
+Each row is split as ``T(q) = pre @ J(q) @ post`` with ``J = Rz(q)`` (revolute) or ``Tz(q)``
+(prismatic), the form a peer's joint (a fixed placement, then motion about/along its z)
+needs.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+
+import numpy as np
+
+CONVENTIONS = ("mdh", "dh")
+
+
+def rot_x(a: float) -> np.ndarray:
+    """Homogeneous rotation about x by ``a`` rad."""
+    c, s = np.cos(a), np.sin(a)
+    t = np.eye(4)
+    t[1:3, 1:3] = [[c, -s], [s, c]]
+    return t
+
+
+def rot_z(a: float) -> np.ndarray:
+    """Homogeneous rotation about z by ``a`` rad."""
+    c, s = np.cos(a), np.sin(a)
+    t = np.eye(4)
+    t[0:2, 0:2] = [[c, -s], [s, c]]
+    return t
+
+
+def trans_x(a: float) -> np.ndarray:
+    """Homogeneous translation along x by ``a`` m."""
+    t = np.eye(4)
+    t[0, 3] = a
+    return t
+
+
+def trans_z(d: float) -> np.ndarray:
+    """Homogeneous translation along z by ``d`` m."""
+    t = np.eye(4)
+    t[2, 3] = d
+    return t
+
+
+def joint_motion(kind: str, q: float) -> np.ndarray:
+    """The joint's own motion: ``Rz(q)`` (revolute, rad) or ``Tz(q)`` (prismatic, m)."""
+    return rot_z(q) if kind == "revolute" else trans_z(q)
+
+
+@dataclass
+class Row:
+    """One D-H row: ``a`` (m), ``alpha`` (rad), ``d`` (m), ``theta`` (rad)."""
+
+    a: float = 0.0
+    alpha: float = 0.0
+    d: float = 0.0
+    theta: float = 0.0
+
+    def split(self, convention: str, kind: str) -> tuple[np.ndarray, np.ndarray]:
+        """``(pre, post)`` with ``T(q) = pre @ joint_motion(kind, q) @ post``."""
+        if convention == "mdh":
+            # Rx(alpha) Tx(a) Rz(theta) [Rz(q)] Tz(d)  or  Rx(alpha) Tx(a) Rz(theta) Tz(d) [Tz(q)]
+            pre = rot_x(self.alpha) @ trans_x(self.a) @ rot_z(self.theta)
+            if kind == "revolute":
+                return pre, trans_z(self.d)
+            return pre @ trans_z(self.d), np.eye(4)
+        if convention == "dh":
+            # Rz(theta) [Rz(q)] Tz(d) Tx(a) Rx(alpha)  or  Rz(theta) Tz(d) [Tz(q)] Tx(a) Rx(alpha)
+            tail = trans_x(self.a) @ rot_x(self.alpha)
+            if kind == "revolute":
+                return rot_z(self.theta), trans_z(self.d) @ tail
+            return rot_z(self.theta) @ trans_z(self.d), tail
+        raise ValueError(f"unknown convention {convention!r}")
+
+    def transform(self, convention: str, kind: str, q: float) -> np.ndarray:
+        """The row's homogeneous transform at joint position ``q``."""
+        pre, post = self.split(convention, kind)
+        return pre @ joint_motion(kind, q) @ post
+
+
+@dataclass
+class Cylinder:
+    """A wet cylinder of a link: ends in the link frame (m), diameter (m), coefficients."""
+
+    start: np.ndarray
+    end: np.ndarray
+    diameter: float
+    cd: float = 1.2
+    ca: float = 1.0
+
+
+@dataclass
+class LinkSpec:
+    """A joint's row and the link it moves: mass (kg), com (m) and inertia about the com
+    (kg m²), both in the link frame."""
+
+    name: str
+    joint: str
+    row: Row
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+    cylinders: list[Cylinder] = field(default_factory=list)
+
+
+@dataclass
+class PayloadSpec:
+    """A mass (kg) held at the tool frame: com (m) and inertia about it (kg m²), tool frame;
+    displaced volume (m³)."""
+
+    mass: float
+    com: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+    volume: float = 0.0
+
+
+@dataclass
+class ArmSpec:
+    """Everything a v1 model file says about a serial arm."""
+
+    name: str
+    convention: str
+    links: list[LinkSpec]
+    tool: Row = field(default_factory=Row)
+    payload: PayloadSpec | None = None
+    gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -9.81]))
+    fluid: dict | None = None
+
+    @property
+    def dof(self) -> int:
+        return len(self.links)
+
+    def kinds(self) -> list[str]:
+        return [link.joint for link in self.links]
+
+    def splits(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """``(pre_i, post_i)`` of every joint, base to tip."""
+        return [link.row.split(self.convention, link.joint) for link in self.links]
+
+    def tool_transform(self) -> np.ndarray:
+        """The tool frame in the last link frame (the tool row at ``q = 0``)."""
+        return self.tool.transform(self.convention, "revolute", 0.0)
+
+    def frames(self, q: np.ndarray) -> np.ndarray:
+        """Poses ``(n + 1, 4, 4)`` in the base frame of every link frame, then the tool."""
+        out, t = [], np.eye(4)
+        for link, qi in zip(self.links, q):
+            t = t @ link.row.transform(self.convention, link.joint, qi)
+            out.append(t)
+        out.append(t @ self.tool_transform())
+        return np.array(out)
+
+    def to_toml(self) -> str:
+        """The arm as a v1 model file. Floats are written with ``repr`` (exact round trip)."""
+        f = _toml_float
+        lines = [
+            "[model]",
+            f'name = "{self.name}"',
+            f'convention = "{self.convention}"',
+            f"gravity = {_toml_vec(self.gravity)}",
+            "",
+        ]
+        if self.fluid is not None:
+            lines += ["[fluid]"]
+            lines += [f"{k} = {_toml_vec(v) if np.ndim(v) else f(v)}" for k, v in self.fluid.items()]
+            lines += [""]
+        for link in self.links:
+            r = link.row
+            lines += [
+                "[[link]]",
+                f'name = "{link.name}"',
+                f'joint = "{link.joint}"',
+                f"a = {f(r.a)}",
+                f"alpha = {f(r.alpha)}",
+                f"d = {f(r.d)}",
+                f"theta = {f(r.theta)}",
+                f"mass = {f(link.mass)}",
+                f"com = {_toml_vec(link.com)}",
+                f"inertia = {_toml_mat(link.inertia)}",
+            ]
+            if link.cylinders:
+                cyls = ", ".join(
+                    f"{{ from = {_toml_vec(c.start)}, to = {_toml_vec(c.end)}, diameter = {f(c.diameter)}, "
+                    f"cd = {f(c.cd)}, ca = {f(c.ca)} }}"
+                    for c in link.cylinders
+                )
+                lines += [f"cylinders = [{cyls}]"]
+            lines += [""]
+        t = self.tool
+        lines += ["[tool]", f"a = {f(t.a)}", f"alpha = {f(t.alpha)}", f"d = {f(t.d)}", f"theta = {f(t.theta)}", ""]
+        if self.payload is not None:
+            p = self.payload
+            lines += ["[payload]", f"mass = {f(p.mass)}", f"com = {_toml_vec(p.com)}"]
+            if np.any(p.inertia):
+                lines += [f"inertia = {_toml_mat(p.inertia)}"]
+            if p.volume:
+                lines += [f"volume = {f(p.volume)}"]
+            lines += [""]
+        return "\n".join(lines)
+
+    @classmethod
+    def from_toml(cls, text: str) -> "ArmSpec":
+        """Read a v1 model file with D-H rows (``"mdh"`` or ``"dh"``); fluid kept as given."""
+        doc = tomllib.loads(text)
+        model = doc["model"]
+        convention = model.get("convention", "mdh")
+        g = model.get("gravity", 9.81)
+        gravity = np.array([0.0, 0.0, -g]) if np.ndim(g) == 0 else np.array(g, dtype=float)
+        links = []
+        for k, entry in enumerate(doc["link"]):
+            cylinders = [
+                Cylinder(np.array(c["from"], float), np.array(c["to"], float), c["diameter"], c.get("cd", 1.2), c.get("ca", 1.0))
+                for c in entry.get("cylinders", [])
+            ]
+            links.append(
+                LinkSpec(
+                    name=entry.get("name", f"link{k + 1}"),
+                    joint=entry.get("joint", "revolute"),
+                    row=_row(entry),
+                    mass=entry["mass"],
+                    com=np.array(entry.get("com", [0.0, 0.0, 0.0]), float),
+                    inertia=np.array(entry["inertia"], float),
+                    cylinders=cylinders,
+                )
+            )
+        payload = None
+        if "payload" in doc:
+            p = doc["payload"]
+            payload = PayloadSpec(
+                mass=p["mass"],
+                com=np.array(p.get("com", [0.0, 0.0, 0.0]), float),
+                inertia=np.array(p.get("inertia", np.zeros((3, 3))), float),
+                volume=p.get("volume", 0.0),
+            )
+        return cls(
+            name=model["name"],
+            convention=convention,
+            links=links,
+            tool=_row(doc.get("tool", {})),
+            payload=payload,
+            gravity=gravity,
+            fluid=doc.get("fluid"),
+        )
+
+
+def _row(entry: dict) -> Row:
+    def ang(key: str) -> float:
+        return entry[key] if key in entry else np.radians(entry.get(f"{key}_deg", 0.0))
+
+    return Row(a=entry.get("a", 0.0), alpha=ang("alpha"), d=entry.get("d", 0.0), theta=ang("theta"))
+
+
+def _toml_float(x: float) -> str:
+    return repr(float(x))
+
+
+def _toml_vec(v) -> str:
+    return "[" + ", ".join(_toml_float(x) for x in np.asarray(v, float)) + "]"
+
+
+def _toml_mat(m) -> str:
+    return "[" + ", ".join(_toml_vec(r) for r in np.asarray(m, float)) + "]"
+
+
+def random_rotation(rng: np.random.Generator) -> np.ndarray:
+    """A uniformly random rotation matrix (QR of a Gaussian matrix, signs fixed, det +1)."""
+    qm, r = np.linalg.qr(rng.standard_normal((3, 3)))
+    qm = qm * np.sign(np.diag(r))
+    if np.linalg.det(qm) < 0:
+        qm[:, 0] = -qm[:, 0]
+    return qm
+
+
+def random_inertia(rng: np.random.Generator, mass: float, size: float) -> np.ndarray:
+    """A valid inertia tensor about the centre of mass (kg m²) of a body of ``mass`` kg and
+    about ``size`` m across: principal moments ``(Syy + Szz, Sxx + Szz, Sxx + Syy)`` from
+    positive second moments ``S`` (so positive and obeying the triangle inequality), turned
+    by a random rotation."""
+    s = mass * size**2 * rng.uniform(0.005, 0.08, 3)
+    moments = np.array([s[1] + s[2], s[0] + s[2], s[0] + s[1]])
+    r = random_rotation(rng)
+    i = r @ np.diag(moments) @ r.T
+    return 0.5 * (i + i.T)
+
+
+def random_arm(
+    rng: np.random.Generator,
+    n: int,
+    convention: str | None = None,
+    prismatic: float = 0.3,
+    payload: bool | None = None,
+    cylinders: bool = False,
+    fluid: dict | None = None,
+    gravity: np.ndarray | None = None,
+) -> ArmSpec:
+    """A random ``n``-joint arm.
+
+    ``convention``: ``"mdh"``, ``"dh"`` or ``None`` (drawn). ``prismatic``: the chance of each
+    joint being prismatic. ``payload``: add one (``True``), not (``False``), or draw. With
+    ``cylinders`` each link gets one or two cylinders along its row; ``fluid`` is written as
+    the ``[fluid]`` table (``None``: a dry arm). ``gravity``: base frame, m/s² (default: a
+    random direction, magnitude 9.81).
+    """
+    convention = convention or CONVENTIONS[rng.integers(2)]
+    links = []
+    for k in range(n):
+        row = Row(
+            a=rng.uniform(-0.4, 0.4),
+            alpha=rng.uniform(-np.pi, np.pi),
+            d=rng.uniform(-0.3, 0.3),
+            theta=rng.uniform(-np.pi, np.pi),
+        )
+        mass = rng.uniform(0.2, 3.0)
+        size = rng.uniform(0.05, 0.4)
+        link = LinkSpec(
+            name=f"link{k + 1}",
+            joint="prismatic" if rng.uniform() < prismatic else "revolute",
+            row=row,
+            mass=mass,
+            com=rng.uniform(-0.2, 0.2, 3),
+            inertia=random_inertia(rng, mass, size),
+        )
+        if cylinders:
+            for _ in range(rng.integers(1, 3)):
+                start = rng.uniform(-0.05, 0.05, 3)
+                end = start + rng.uniform(-0.3, 0.3, 3)
+                link.cylinders.append(Cylinder(start, end, rng.uniform(0.02, 0.1), rng.uniform(0.8, 1.5), rng.uniform(0.5, 1.0)))
+        links.append(link)
+    tool = Row(a=rng.uniform(-0.1, 0.1), alpha=rng.uniform(-np.pi, np.pi), d=rng.uniform(0.0, 0.2), theta=rng.uniform(-np.pi, np.pi))
+    if payload is None:
+        payload = bool(rng.integers(2))
+    pay = None
+    if payload:
+        pm = rng.uniform(0.1, 5.0)
+        pay = PayloadSpec(mass=pm, com=rng.uniform(-0.05, 0.05, 3), inertia=random_inertia(rng, pm, 0.1))
+    if gravity is None:
+        u = rng.standard_normal(3)
+        gravity = 9.81 * u / np.linalg.norm(u)
+    return ArmSpec(
+        name=f"random{n}",
+        convention=convention,
+        links=links,
+        tool=tool,
+        payload=pay,
+        gravity=np.asarray(gravity, float),
+        fluid=fluid,
+    )
+
+
+def random_state(rng: np.random.Generator, spec: ArmSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(q, qd, qdd)``: angles in (-pi, pi) rad, slides in (-0.3, 0.3) m, rates and
+    accelerations standard normal (rad/s, m/s; rad/s², m/s²)."""
+    span = np.array([np.pi if k == "revolute" else 0.3 for k in spec.kinds()])
+    return rng.uniform(-1, 1, spec.dof) * span, rng.standard_normal(spec.dof), rng.standard_normal(spec.dof)
+
+
+def pinocchio_model(spec: ArmSpec):
+    """The dry arm as a Pinocchio model, built from the D-H rows (never from hydroarm).
+
+    Joint ``i`` is ``JointModelRZ``/``JointModelPZ`` placed by ``post_{i-1} @ pre_i`` in the
+    previous joint's frame; link ``i``'s inertia is appended at ``post_i`` (the link frame);
+    an operational frame ``link{i}`` marks each link frame and ``tool`` the tool frame; the
+    payload is a body appended to the last joint at the tool frame. Gravity is the arm's.
+    Returns ``(model, frame_ids)`` with the ids of the ``n`` link frames and the tool.
+    """
+    import pinocchio as pin
+
+    model = pin.Model()
+    model.gravity = pin.Motion(np.asarray(spec.gravity, float), np.zeros(3))
+    parent, post_prev, frame_ids = 0, np.eye(4), []
+    for k, (link, (pre, post)) in enumerate(zip(spec.links, spec.splits())):
+        jm = pin.JointModelRZ() if link.joint == "revolute" else pin.JointModelPZ()
+        jid = model.addJoint(parent, jm, pin.SE3(post_prev @ pre), f"joint{k + 1}")
+        model.appendBodyToJoint(jid, pin.Inertia(link.mass, link.com, link.inertia), pin.SE3(post))
+        frame_ids.append(model.addFrame(pin.Frame(f"link{k + 1}", jid, pin.SE3(post), pin.FrameType.OP_FRAME)))
+        parent, post_prev = jid, post
+    tool = post_prev @ spec.tool_transform()
+    frame_ids.append(model.addFrame(pin.Frame("tool", parent, pin.SE3(tool), pin.FrameType.OP_FRAME)))
+    if spec.payload is not None:
+        p = spec.payload
+        model.appendBodyToJoint(parent, pin.Inertia(p.mass, p.com, p.inertia), pin.SE3(tool))
+    return model, frame_ids
