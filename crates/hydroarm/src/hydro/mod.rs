@@ -27,13 +27,14 @@ pub struct Fluid {
 }
 
 impl Fluid {
-    /// Sea water at 15 °C, salinity 35 g/kg: ρ = 1025 kg/m³ (the nominal value of
-    /// DNV-RP-C205 §A), ν = 1.19e-6 m²/s (DNV-RP-C205 Table A-?; ITTC 7.5-02-01-03 gives
-    /// 1.1892e-6).
+    /// Sea water at 15 °C, salinity 35 g/kg: ρ = 1025 kg/m³, the nominal value of offshore
+    /// practice (DNV-RP-C205; the UNESCO EOS-80 equation of state gives 1025.97 there), and
+    /// ν = 1.19e-6 m²/s (ITTC 7.5-02-01-03, *Fresh Water and Seawater Properties*).
     pub fn seawater() -> Fluid {
         Fluid { density: 1025.0, kinematic_viscosity: 1.19e-6, current: Vec3::zeros() }
     }
-    /// Fresh water at 20 °C: ρ = 998.2 kg/m³, ν = 1.004e-6 m²/s (ITTC 7.5-02-01-03).
+    /// Fresh water at 20 °C: ρ = 998.2 kg/m³, ν = 1.004e-6 m²/s (ITTC 7.5-02-01-03; the same
+    /// values follow from the UNESCO pure-water density and the IAPWS viscosity).
     pub fn freshwater() -> Fluid {
         Fluid { density: 998.2, kinematic_viscosity: 1.004e-6, current: Vec3::zeros() }
     }
