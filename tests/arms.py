@@ -397,3 +397,64 @@ def pinocchio_model(spec: ArmSpec):
         p = spec.payload
         model.appendBodyToJoint(parent, pin.Inertia(p.mass, p.com, p.inertia), pin.SE3(tool))
     return model, frame_ids
+
+
+def mujoco_xml(spec: ArmSpec) -> str:
+    """The dry arm as an MJCF model for MuJoCo, built from the D-H rows (never from hydroarm).
+
+    Body ``i`` is the frame after joint ``i``'s fixed placement, as in
+    :func:`pinocchio_model`: it sits at ``post_{i-1} @ pre_i`` in its parent and turns about
+    (hinge) or slides along (slide) its own z. Its inertial is link ``i``'s moved through
+    ``post_i``; the payload is merged into the last body's inertial (parallel axes), since a
+    point payload has no inertia of its own for a body of its own. A site ``tool`` marks the
+    tool frame. No geoms, damping, armature or limits: only the rigid-body dynamics.
+    """
+    import mujoco
+
+    def pose_attrs(t: np.ndarray) -> str:
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, np.ascontiguousarray(t[:3, :3]).ravel())
+        return f'pos="{_xml_vec(t[:3, 3])}" quat="{_xml_vec(quat)}"'
+
+    def inertial(t: np.ndarray, parts: list[tuple[float, np.ndarray, np.ndarray]]) -> str:
+        # parts (m, c, Ic) in a frame placed by t: total mass, centre and inertia about it
+        # (Ic_total = sum R Ic Rᵀ + m (|d|² 1 - d dᵀ), d = c - c_total), in the body frame
+        r, p = t[:3, :3], t[:3, 3]
+        mass = sum(m for m, _, _ in parts)
+        centres = [r @ c + p for _, c, _ in parts]
+        com = sum(m * c for (m, _, _), c in zip(parts, centres)) / mass
+        total = np.zeros((3, 3))
+        for (m, _, ic), c in zip(parts, centres):
+            d = c - com
+            total += r @ ic @ r.T + m * (d @ d * np.eye(3) - np.outer(d, d))
+        full = [total[0, 0], total[1, 1], total[2, 2], total[0, 1], total[0, 2], total[1, 2]]
+        return f'<inertial pos="{_xml_vec(com)}" mass="{float(mass)!r}" fullinertia="{_xml_vec(full)}"/>'
+
+    g = _xml_vec(spec.gravity)
+    lines = ["<mujoco>", '  <compiler angle="radian" autolimits="true"/>', f'  <option gravity="{g}"/>', "  <worldbody>"]
+    post_prev, depth = np.eye(4), 2
+    splits = spec.splits()
+    for k, (link, (pre, post)) in enumerate(zip(spec.links, splits)):
+        pad = "  " * depth
+        kind = "hinge" if link.joint == "revolute" else "slide"
+        lines.append(f'{pad}<body name="link{k + 1}" {pose_attrs(post_prev @ pre)}>')
+        lines.append(f'{pad}  <joint name="joint{k + 1}" type="{kind}" axis="0 0 1"/>')
+        parts = [(link.mass, link.com, link.inertia)]
+        if k == spec.dof - 1:
+            tool = post @ spec.tool_transform()
+            if spec.payload is not None:
+                # the payload in the link frame: centre tool @ com, inertia turned by the tool axes
+                rt = spec.tool_transform()
+                p = spec.payload
+                parts.append((p.mass, rt[:3, :3] @ p.com + rt[:3, 3], rt[:3, :3] @ p.inertia @ rt[:3, :3].T))
+            lines.append(f'{pad}  <site name="tool" {pose_attrs(tool)}/>')
+        lines.append(f"{pad}  {inertial(post, parts)}")
+        post_prev, depth = post, depth + 1
+    for d in range(depth - 1, 1, -1):
+        lines.append("  " * d + "</body>")
+    lines += ["  </worldbody>", "</mujoco>"]
+    return "\n".join(lines)
+
+
+def _xml_vec(v) -> str:
+    return " ".join(repr(float(x)) for x in np.asarray(v, float))
