@@ -1,0 +1,245 @@
+"""Closed-form dynamics of an arm: ``tau = D'(q) qdd + H(q, qd) + G(q) + T(q, qd)``.
+
+::
+
+    import hydroarm as ha
+    dyn = ha.symbolic.derive(ha.load("lin2010"))      # in sea water, with the payload
+    dyn.D[0, 0]                                       # D'11(q): rigid + payload + added mass
+    dyn.C                                             # Coriolis matrix, Christoffel symbols of D
+    ha.symbolic.to_latex(dyn); ha.symbolic.to_c(dyn)  # exporters
+
+:func:`derive` runs the engine's own Newton–Euler recursion (``algo/rnea.rs``: weight and
+buoyancy as body forces, added mass inside the inertia, Kirchhoff's velocity terms in the
+velocity relative to the fluid) over exact trigonometric polynomials, so the results are
+exact (rationals and ``pi`` from the model file) and come out summed over multiple angles
+(``sin(2 q2)``, ``cos(2 q2 - q3)``) without a call to ``simplify``. Units are SI: torques in
+N m (revolute) or N (prismatic), ``q`` in rad or m. ``docs/symbolic.md`` has the details.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import sympy as sp
+from sympy.external.gmpy import MPQ
+
+from ._drag import StripMoment, strip_moment, strip_moments
+from ._model import exact_arm
+from ._recursion import Algebra, body_terms, constants_of, convert_bodies, rnea
+from ._trig import cross, dot, vec_add, vec_sub
+from .export import to_c, to_latex, to_octave, to_python
+
+__all__ = [
+    "Dynamics",
+    "StripMoment",
+    "derive",
+    "strip_moment",
+    "strip_moments",
+    "to_c",
+    "to_latex",
+    "to_octave",
+    "to_python",
+]
+
+
+@dataclass
+class Dynamics:
+    """The closed form of one arm in one fluid (or dry).
+
+    ``q``, ``qd``, ``qdd``: joint positions (rad or m), rates, accelerations (SymPy symbols
+    ``q1 ...``, ``qd1 ...``, ``qdd1 ...``). ``D`` (n x n): the mass matrix, added mass
+    included when wet. ``H`` (n x 1): Coriolis and centrifugal torques, rigid and added mass
+    (with a current, in the velocity relative to the fluid, so nonzero at ``qd = 0``).
+    ``G`` (n x 1): weight minus buoyancy, payload included. ``T`` (n x 1): strip-theory drag,
+    in closed form through :class:`StripMoment`; ``T_compact`` is the same over the per-
+    cylinder symbols of ``drag_defs`` (``A``: normal relative velocity at the cylinder's
+    first end, ``B``: its rate along the cylinder, body coordinates, m/s). ``C``: the Coriolis
+    matrix from the Christoffel symbols of ``D``; ``H = C qd + H_current``, where
+    ``H_current`` is zero without a current. ``params``: the kept symbols by model-file path.
+    """
+
+    name: str
+    q: list
+    qd: list
+    qdd: list
+    D: sp.Matrix
+    H: sp.Matrix
+    G: sp.Matrix
+    C: sp.Matrix
+    H_current: sp.Matrix
+    T_compact: sp.Matrix
+    drag_defs: dict
+    params: dict
+    wet: bool
+    joint_types: list
+    notes: list = field(default_factory=list)
+
+    @property
+    def n(self) -> int:
+        return len(self.q)
+
+    @property
+    def T(self) -> sp.Matrix:
+        """Drag torques with the per-cylinder symbols substituted."""
+        return self.T_compact.xreplace(self.drag_defs)
+
+    @property
+    def tau(self) -> sp.Matrix:
+        """``D qdd + H + G + T``."""
+        return self.D * sp.Matrix(self.qdd) + self.H + self.G + self.T
+
+    def T_closed(self) -> sp.Matrix:
+        """``T`` with every :class:`StripMoment` written as its closed form (sqrt, asinh)."""
+        return self.T.replace(lambda e: isinstance(e, StripMoment), lambda e: e.closed_form())
+
+    def T_integrals(self) -> sp.Matrix:
+        """``T`` with every :class:`StripMoment` as an unevaluated ``sympy.Integral``."""
+        return self.T.replace(lambda e: isinstance(e, StripMoment), lambda e: e.as_integral())
+
+
+def derive(arm, keep=None) -> Dynamics:
+    """The closed-form dynamics of ``arm`` (a :class:`hydroarm.Arm`).
+
+    The model is read exactly from ``arm.source`` (decimals become rationals, ``alpha_deg``
+    exact multiples of ``pi``); the fluid is ``arm.fluid`` (``None``: dry) and the payload
+    ``arm.payload()``, so ``arm.with_fluid(...)`` and ``arm.without_payload()`` are honoured.
+
+    ``keep``: model-file fields to keep as symbols, e.g. ``["link[2].mass", "link[1].a",
+    "link[2].cylinders[1].cd", "fluid.density"]``, a dict ``{path: symbol_name}``, or
+    ``"cd"``/``"ca"``/``"cf"`` for the coefficient of every cylinder at once. Each path keeps
+    exactly that number (``link[1].a`` moves joint 2, not the link's cylinders or centre of
+    mass). Angles and cylinder ends cannot be kept (they enter through sines and square
+    roots). Raises ``ValueError`` for a path that is not a number of this model.
+    """
+    ex = exact_arm(arm, keep)
+    n = len(ex.joints)
+    q = list(sp.symbols(f"q1:{n + 1}", real=True))
+    qd = list(sp.symbols(f"qd1:{n + 1}", real=True))
+    qdd = list(sp.symbols(f"qdd1:{n + 1}", real=True))
+    bodies = body_terms(ex)
+    cyl_consts = []
+    for link in ex.links:
+        for c in link.cylinders:
+            cyl_consts += list(c.start) + list(c.d) + [1 / c.length2]
+    alg = Algebra(ex, q, qd, qdd, constants_of(ex, bodies) + cyl_consts)
+    convert_bodies(alg, bodies)
+    rec = rnea(ex, alg, bodies)
+
+    # split tau = D qdd + H + gamma G by the powers of qdd_j and gamma
+    d_t = [[None] * n for _ in range(n)]
+    h_t, g_t = [], []
+    for i in range(n):
+        by_gamma = rec.tau[i].split_gen(alg.gamma_gen)
+        g_t.append(by_gamma.get(1, alg.const(0)))
+        rest = by_gamma.get(0, alg.const(0))
+        for j in range(n):
+            parts = rest.split_gen(alg.qdd_gen[j])
+            d_t[i][j] = parts.get(1, alg.const(0))
+            rest = parts.get(0, alg.const(0))
+        h_t.append(rest)
+
+    # C_ij = sum_k 1/2 (dD_ij/dq_k + dD_ik/dq_j - dD_jk/dq_i) qd_k
+    dd = [[[alg.diff_q(d_t[i][j], k) for k in range(n)] for j in range(n)] for i in range(n)]
+    c_t = [[alg.const(0)] * n for _ in range(n)]
+    half = alg.const(MPQ(1, 2))
+    for i in range(n):
+        for j in range(n):
+            acc = alg.const(0)
+            for k in range(n):
+                gam = (dd[i][j][k] + dd[i][k][j] - dd[j][k][i]) * half
+                acc = acc + gam * alg.gen(alg.qd_gen[k])
+            c_t[i][j] = acc
+    hc_t = []
+    for i in range(n):
+        cq = alg.const(0)
+        for j in range(n):
+            cq = cq + c_t[i][j] * alg.gen(alg.qd_gen[j])
+        hc_t.append(h_t[i] - cq)
+
+    group = tuple(alg.qd_gen)
+    D = sp.Matrix(n, n, lambda i, j: alg.to_expr(d_t[i][j]))
+    H = sp.Matrix(n, 1, lambda i, _: alg.to_expr(h_t[i], group))
+    G = sp.Matrix(n, 1, lambda i, _: alg.to_expr(g_t[i]))
+    C = sp.Matrix(n, n, lambda i, j: alg.to_expr(c_t[i][j], group))
+    Hc = sp.Matrix(n, 1, lambda i, _: alg.to_expr(hc_t[i], group))
+    T, defs = _drag(ex, alg, rec, group)
+    return Dynamics(
+        name=ex.name,
+        q=q,
+        qd=qd,
+        qdd=qdd,
+        D=D,
+        H=H,
+        G=G,
+        C=C,
+        H_current=Hc,
+        T_compact=T,
+        drag_defs=defs,
+        params=dict(ex.kept),
+        wet=ex.density is not None,
+        joint_types=[j.kind for j in ex.joints],
+        notes=list(ex.notes),
+    )
+
+
+def _drag(ex, alg: Algebra, rec, group):
+    """``T`` over per-cylinder symbols (``hydro/drag.rs``, with ``u = s / L``):
+
+    ``u0 = v_r + w x x0``, ``A = u0 - (u0.d) d / L^2``, ``B = w x d``; with ``P_j = v_j + w_j
+    x x0`` and ``Q_j = w_j x d`` the columns of body i's Jacobian at the cylinder,
+    ``T_j = k L [J0 A.P_j + J1 (B.P_j + A.Q_j) + J2 B.Q_j] + (rho Cf pi D / 2) |u0.d| (u0.d)
+    (d.P_j) / L^2``, ``k = rho Cd D / 2``."""
+    n = len(ex.joints)
+    T = [sp.Integer(0)] * n
+    defs: dict = {}
+    if ex.density is None:
+        return sp.Matrix(T), defs
+    rho = ex.density
+    for i, link in enumerate(ex.links):
+        v = rec.v[i]
+        cur = rec.current[i][3:]
+        cols = []
+        for j in range(i + 1):
+            cols.append([x.split_gen(alg.qd_gen[j]).get(1, alg.const(0)) for x in v])
+        w, vl = v[:3], v[3:]
+        for k, cyl in enumerate(link.cylinders, start=1):
+            x0, d = alg.vec(cyl.start), alg.vec(cyl.d)
+            inv_l2 = alg.to_trig(1 / cyl.length2)
+            u0 = vec_add(vec_sub(vl, cur), cross(w, x0))
+            wax = dot(u0, d)
+            a_vec = vec_sub(u0, [x * wax * inv_l2 for x in d])
+            b_vec = cross(w, d)
+            tag = f"{i + 1}{k}"
+            a_sym = sp.symbols(f"A{tag}_x A{tag}_y A{tag}_z", real=True)
+            b_sym = sp.symbols(f"B{tag}_x B{tag}_y B{tag}_z", real=True)
+            for s_, t_ in zip(a_sym + b_sym, a_vec + b_vec):
+                defs[s_] = alg.to_expr(t_, group)
+            aa = sum(x * x for x in a_sym)
+            ab = sum(x * y for x, y in zip(a_sym, b_sym))
+            bb = sum(x * x for x in b_sym)
+            axb = (
+                (a_sym[1] * b_sym[2] - a_sym[2] * b_sym[1]) ** 2
+                + (a_sym[2] * b_sym[0] - a_sym[0] * b_sym[2]) ** 2
+                + (a_sym[0] * b_sym[1] - a_sym[1] * b_sym[0]) ** 2
+            )
+            j0, j1, j2 = (StripMoment(kk, aa, ab, bb, axb) for kk in range(3))
+            kl = rho * cyl.cd * cyl.diameter * cyl.length / 2
+            has_cf = cyl.cf != 0
+            if has_cf:
+                wsym = sp.Symbol(f"W{tag}", real=True)
+                defs[wsym] = alg.to_expr(wax, group)
+                kax = rho * cyl.cf * sp.pi * cyl.diameter / (2 * cyl.length2)
+            for j in range(i + 1):
+                wj, vj = cols[j][:3], cols[j][3:]
+                p_j = vec_add(vj, cross(wj, x0))
+                q_j = cross(wj, d)
+                pe = [alg.to_expr(x) for x in p_j]
+                qe = [alg.to_expr(x) for x in q_j]
+                ap = sum(x * y for x, y in zip(a_sym, pe))
+                bp = sum(x * y for x, y in zip(b_sym, pe))
+                aq = sum(x * y for x, y in zip(a_sym, qe))
+                bq = sum(x * y for x, y in zip(b_sym, qe))
+                T[j] += kl * (j0 * ap + j1 * (bp + aq) + j2 * bq)
+                if has_cf:
+                    T[j] += kax * sp.Abs(wsym) * wsym * alg.to_expr(dot(d, p_j))
+    return sp.Matrix(T), defs
