@@ -314,8 +314,10 @@ def random_arm(
 
     ``convention``: ``"mdh"``, ``"dh"`` or ``None`` (drawn). ``prismatic``: the chance of each
     joint being prismatic. ``payload``: add one (``True``), not (``False``), or draw. With
-    ``cylinders`` each link gets one or two cylinders along its row; ``fluid`` is written as
-    the ``[fluid]`` table (``None``: a dry arm). ``gravity``: base frame, m/s² (default: a
+    ``cylinders`` each link gets a cylinder centred on its centre of mass and maybe a second
+    one, sized for a link density of 1200..6000 kg/m³ (the model file's plausibility
+    warnings stay silent); ``fluid`` is written as the ``[fluid]`` table (``None``: a dry
+    arm). ``gravity``: base frame, m/s² (default: a
     random direction, magnitude 9.81).
     """
     convention = convention or CONVENTIONS[rng.integers(2)]
@@ -338,10 +340,19 @@ def random_arm(
             inertia=random_inertia(rng, mass, size),
         )
         if cylinders:
-            for _ in range(rng.integers(1, 3)):
-                start = rng.uniform(-0.05, 0.05, 3)
-                end = start + rng.uniform(-0.3, 0.3, 3)
-                link.cylinders.append(Cylinder(start, end, rng.uniform(0.02, 0.1), rng.uniform(0.8, 1.5), rng.uniform(0.5, 1.0)))
+            # the first cylinder runs through the centre of mass (its midpoint), as a real
+            # link's housing does; a second one, if any, points anywhere from near the origin;
+            # one diameter for both, from a link density of 1200..6000 kg/m³
+            start = rng.uniform(-0.05, 0.05, 3)
+            ends = [(start, 2.0 * link.com - start)]
+            if rng.integers(2):
+                second = rng.uniform(-0.05, 0.05, 3)
+                ends.append((second, second + rng.uniform(-0.2, 0.2, 3)))
+            length = sum(np.linalg.norm(b - a) for a, b in ends)
+            volume = mass / rng.uniform(1200.0, 6000.0)
+            diameter = float(np.clip(np.sqrt(4.0 * volume / (np.pi * length)), 0.01, 0.3))
+            for a, b in ends:
+                link.cylinders.append(Cylinder(a, b, diameter, rng.uniform(0.8, 1.5), rng.uniform(0.5, 1.0)))
         links.append(link)
     tool = Row(a=rng.uniform(-0.1, 0.1), alpha=rng.uniform(-np.pi, np.pi), d=rng.uniform(0.0, 0.2), theta=rng.uniform(-np.pi, np.pi))
     if payload is None:
