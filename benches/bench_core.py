@@ -1,0 +1,354 @@
+"""Core-engine benchmarks against Pinocchio, in one run on one machine (issues 2 and 3).
+
+What it measures (every hydroarm number beside the peer's, measured in the same process):
+
+1. one state from Python: ``arm.inverse_dynamics(q, qd, qdd)`` on the seed arm ``lin2010``
+   (dry, and in sea water) against one ``pin.rnea`` call on the same dry arm;
+2. a batch of 100,000 states on one thread (``RAYON_NUM_THREADS=1``) against a Python loop of
+   ``pin.rnea``, and the same batch on two threads (a subprocess, since rayon reads the
+   variable once); the recursion's floating-point-operation count per state, counted from
+   ``crates/hydroarm/src/algo/rnea.rs`` and ``spatial.rs`` (see :func:`rnea_flops`), against
+   the measured time;
+3. cost against the number of joints (3, 6, 12, 24, 48) for RNEA, CRBA and ABA, hydroarm
+   (batch per state and one call) against Pinocchio (one call), plotted log-log;
+4. full hydrodynamics (buoyancy, added mass, drag; ``lin2010`` in sea water, still and with a
+   current) against the dry recursion, batch throughput on one thread.
+
+Timings are the best of several repeats (the machine is shared; the minimum is the least
+disturbed), in nanoseconds per state. Usage::
+
+    .venv/bin/python benches/bench_core.py [--quick] [--plot docs/img/rnea_scaling.png] [--json FILE]
+
+Prints a Markdown report on stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import timeit
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SIZES = (3, 6, 12, 24, 48)
+CURRENT = (0.5, 0.2, 0.0)  # m/s, base frame: the "with a current" case
+
+
+def parse_args(argv=None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--threads", type=int, default=1, help="rayon threads for the batches (default 1; the 2-thread row runs in a subprocess)")
+    p.add_argument("--states", type=int, default=100_000, help="batch size (default 100000)")
+    p.add_argument("--quick", action="store_true", help="fewer repeats and states, for a smoke run")
+    p.add_argument("--only-batch", action="store_true", help=argparse.SUPPRESS)
+    p.add_argument("--plot", type=Path, help="write the scaling figure here (PNG)")
+    p.add_argument("--json", type=Path, help="write every number here")
+    return p.parse_args(argv)
+
+
+# rayon sizes its pool from RAYON_NUM_THREADS when hydroarm first runs a batch: set it before
+# the import. OpenBLAS is not used by anything timed here; one thread keeps its idle workers
+# off the second core.
+ARGS = parse_args() if __name__ == "__main__" else None
+if ARGS is not None:
+    os.environ["RAYON_NUM_THREADS"] = str(ARGS.threads)
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+import pinocchio as pin  # noqa: E402
+
+import hydroarm as ha  # noqa: E402
+
+sys.path.insert(0, str(ROOT / "tests"))
+from arms import ArmSpec, pinocchio_model, random_arm  # noqa: E402
+
+
+def rnea_flops(revolute: int, prismatic: int = 0) -> int:
+    """Floating-point operations (add, multiply) of one dry RNEA state, counted from the code
+    (``rnea_unchecked`` with ``Terms::ALL`` and no fluid, nalgebra's dense 3x3 and 6x6
+    products: a 3x3 product is 45, a 3x3 matrix-vector product 15, a 6x6 one 66, a cross
+    product 9). Sines and cosines (one ``sin_cos`` per revolute joint) are not counted.
+
+    Per joint:
+
+    ====================================================  =====================
+    block                                                 flops
+    ====================================================  =====================
+    ``placement``: Rodrigues ``1 + s K + (1-c) K²``        82 (revolute), 3 (prismatic)
+    ``placement``: ``pre · J · post`` (two compositions)  126, plus 1 for ``q + offset``
+    ``v = X v + S q̇``                                     54
+    ``a = X a + S q̈ + v ×m S q̇``                         90
+    ``g = Rᵀ g``, ``c = X c``                              15 + 42
+    ``bias_force``: ``v ×* (I v)``, weight wrench          102 + 18
+    ``f += I a``                                          72
+    backward: ``τ = Sᵀ f``, ``f_parent += Xᵀ f``           11 + 42 + 6
+    ====================================================  =====================
+
+    Total 661 per revolute joint, 582 per prismatic joint.
+    """
+    common = 1 + 126 + 54 + 90 + 15 + 42 + 102 + 18 + 72 + 11 + 42 + 6
+    return revolute * (common + 82) + prismatic * (common + 3)
+
+
+def race(contenders: dict, repeat: int) -> dict:
+    """Nanoseconds per unit of work of each contender, the best over ``repeat`` rounds.
+
+    ``contenders`` maps a name to ``(fn, calls, units)``: one timing is ``calls`` calls of
+    ``fn`` doing ``units`` units of work each (states of a batch). The contenders run in turn
+    within each round, so that a load from elsewhere on the machine falls on all of them.
+    """
+    for fn, _, _ in contenders.values():
+        fn()
+    best = {name: np.inf for name in contenders}
+    for _ in range(repeat):
+        for name, (fn, calls, units) in contenders.items():
+            t = timeit.timeit(fn, number=calls) / (calls * units)
+            best[name] = min(best[name], 1e9 * t)
+    return best
+
+
+def states(rng: np.random.Generator, n: int, count: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``count`` random states ``(q, qd, qdd)``, each ``(count, n)``."""
+    return rng.uniform(-np.pi, np.pi, (count, n)), rng.standard_normal((count, n)), rng.standard_normal((count, n))
+
+
+def pin_loop(model, data, fn, *columns):
+    """A Python loop of one Pinocchio call per state, over pre-split rows (the loop a user
+    writes; splitting the rows is left out of the timing, to the peer's benefit)."""
+    rows = [list(c) for c in columns]
+
+    def run():
+        for args in zip(*rows):
+            fn(model, data, *args)
+
+    return run
+
+
+def lin2010_arms():
+    """``(wet, current, dry, pin_model)`` for the seed arm."""
+    wet = ha.load("lin2010")
+    f = wet.fluid
+    current = wet.with_fluid(ha.Fluid(density=f.density, kinematic_viscosity=f.kinematic_viscosity, current=CURRENT))
+    dry = wet.with_fluid(None)
+    model, _ = pinocchio_model(ArmSpec.from_toml(dry.source))
+    return wet, current, dry, model
+
+
+def wet_batches(count: int) -> dict:
+    """Batch inverse dynamics on lin2010 (dry, wet, wet with a current), as race contenders."""
+    wet, current, dry, _ = lin2010_arms()
+    q, qd, qdd = states(np.random.default_rng(1), 3, count)
+    return {name: (lambda arm=arm: arm.inverse_dynamics(q, qd, qdd), 1, count) for name, arm in (("dry", dry), ("wet", wet), ("current", current))}
+
+
+def bench_lin2010(count: int, repeat: int) -> dict:
+    """Sections 1, 2 and 4: the seed arm."""
+    wet, current, dry, model = lin2010_arms()
+    data = model.createData()
+    q, qd, qdd = (x[0] for x in states(np.random.default_rng(0), 3, 1))
+    calls = 20_000 // (5 if ARGS.quick else 1)
+    one = race(
+        {
+            "pin_rnea": (lambda: pin.rnea(model, data, q, qd, qdd), calls, 1),
+            "hydroarm_dry": (lambda: dry.inverse_dynamics(q, qd, qdd), calls, 1),
+            "hydroarm_wet": (lambda: wet.inverse_dynamics(q, qd, qdd), calls, 1),
+        },
+        repeat,
+    )
+    bq, bqd, bqdd = states(np.random.default_rng(1), 3, count)
+    contenders = {"pin_loop": (pin_loop(model, data, pin.rnea, bq, bqd, bqdd), 1, count)}
+    contenders.update(wet_batches(count))
+    # the parts of the wet recursion on their own (each runs the kinematics too)
+    contenders["part_gravity_and_buoyancy"] = (lambda: wet.gravity(bq), 1, count)
+    contenders["part_added_mass_velocity"] = (lambda: wet.bias(bq, bqd), 1, count)
+    contenders["part_drag"] = (lambda: wet.drag(bq, bqd), 1, count)
+    batch = race(contenders, repeat)
+    # rayon reads RAYON_NUM_THREADS once: the 2-thread batches run in a subprocess
+    cmd = [sys.executable, __file__, "--only-batch", "--threads", "2", "--states", str(count)]
+    cmd += ["--quick"] if ARGS.quick else []
+    two = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+    return {"one_state_ns": one, "batch_ns": batch, "batch_two_threads_ns": two}
+
+
+def bench_scaling(repeat: int) -> dict:
+    """Section 3: RNEA, CRBA, ABA against the number of joints."""
+    rng = np.random.default_rng(3)
+    out = {}
+    for n in SIZES:
+        spec = random_arm(rng, n, "mdh", prismatic=0.0, payload=False, gravity=np.array([0.0, 0.0, -9.81]))
+        arm = ha.loads(spec.to_toml(), name=spec.name)
+        model, _ = pinocchio_model(spec)
+        data = model.createData()
+        count = 20_000 // (5 if ARGS.quick else 1)
+        # CRBA returns (N, n, n): keep the output near 40 MB
+        count_m = int(min(count, max(500, 5_000_000 // (n * n))))
+        q, qd, qdd = states(rng, n, count)
+        tau = np.array(arm.inverse_dynamics(q, qd, qdd))
+        q1, qd1, qdd1, tau1 = q[0], qd[0], qdd[0], tau[0]
+        calls = max(500, 20_000 // n) // (5 if ARGS.quick else 1)
+        row = {}
+        for algo, batch, one, peer in (
+            ("rnea", lambda: arm.inverse_dynamics(q, qd, qdd), lambda: arm.inverse_dynamics(q1, qd1, qdd1),
+             lambda: pin.rnea(model, data, q1, qd1, qdd1)),
+            ("crba", lambda: arm.mass_matrix(q[:count_m]), lambda: arm.mass_matrix(q1), lambda: pin.crba(model, data, q1)),
+            ("aba", lambda: arm.forward_dynamics(q, qd, tau), lambda: arm.forward_dynamics(q1, qd1, tau1),
+             lambda: pin.aba(model, data, q1, qd1, tau1)),
+        ):
+            rows = count_m if algo == "crba" else count
+            row[algo] = race(
+                {"hydroarm_batch": (batch, 1, rows), "hydroarm_one": (one, calls, 1), "pin_one": (peer, calls, 1)},
+                repeat,
+            )
+        out[n] = row
+    return out
+
+
+def slope(sizes, times) -> float:
+    """Least-squares slope of log(time) against log(n)."""
+    return float(np.polyfit(np.log(sizes), np.log(times), 1)[0])
+
+
+def plot(scaling: dict, path: Path) -> None:
+    """The scaling figure: one log-log panel per algorithm."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hydroarm._files import atomic_savefig
+
+    sizes = np.array(sorted(scaling))
+    fig, axes = plt.subplots(1, 3, figsize=(10.5, 3.6), sharey=True, constrained_layout=True)
+    titles = {"rnea": "RNEA (inverse dynamics)", "crba": "CRBA (mass matrix)", "aba": "ABA (forward dynamics)"}
+    styles = {
+        "hydroarm_batch": ("hydroarm, batch, 1 thread (per state)", "o-", "C0"),
+        "hydroarm_one": ("hydroarm, one call from Python", "s--", "C0"),
+        "pin_one": ("Pinocchio, one call from Python", "^-", "C3"),
+    }
+    for ax, algo in zip(axes, ("rnea", "crba", "aba")):
+        for key, (label, fmt, colour) in styles.items():
+            t = np.array([scaling[n][algo][key] for n in sizes]) / 1e3
+            ax.loglog(sizes, t, fmt, color=colour, label=label, markersize=4, linewidth=1.2)
+        # reference slopes through hydroarm's batch time at the smallest n
+        base = scaling[sizes[0]][algo]["hydroarm_batch"] / 1e3
+        ax.loglog(sizes, base * sizes / sizes[0], ":", color="0.35", label=r"$\propto n$")
+        if algo == "crba":
+            ax.loglog(sizes, base * (sizes / sizes[0]) ** 2, "-.", color="0.6", label=r"$\propto n^2$")
+        ax.set_title(titles[algo], fontsize=10)
+        ax.set_xlabel("number of joints $n$")
+        ax.set_xticks(sizes, [str(s) for s in sizes])
+        ax.minorticks_off()
+        ax.grid(True, which="major", linewidth=0.4, alpha=0.5)
+    axes[0].set_ylabel("time per evaluation (µs)")
+    handles, labels = [], []
+    for ax in axes:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize=8, frameon=False)
+    atomic_savefig(fig, path, dpi=160)
+    plt.close(fig)
+
+
+def machine() -> dict:
+    """The machine and versions, for the report."""
+    lscpu = subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines()
+    keep = ("Model name", "CPU(s):", "Thread(s) per core", "L1d", "L2", "L3")
+    return {
+        "cpu": [line.strip() for line in lscpu if line.strip().startswith(keep)],
+        "python": platform.python_version(),
+        "hydroarm": getattr(ha, "__version__", "?"),
+        "pinocchio": pin.__version__,
+        "numpy": np.__version__,
+    }
+
+
+def report(res: dict) -> str:
+    """The results as Markdown."""
+    lin, sc = res["lin2010"], res["scaling"]
+    one, b, two = lin["one_state_ns"], lin["batch_ns"], lin["batch_two_threads_ns"]
+    flops = rnea_flops(3)
+    m = res["machine"]
+    lines = ["Machine: " + "; ".join(m["cpu"]), f"Python {m['python']}, hydroarm {m['hydroarm']}, Pinocchio {m['pinocchio']}, NumPy {m['numpy']}.", ""]
+    lines += [
+        f"One state from Python, `lin2010` (best of {res['repeat']}):",
+        "",
+        "| call | ns per call | vs `pin.rnea` |",
+        "| --- | ---: | ---: |",
+        f"| `pin.rnea` (dry) | {one['pin_rnea']:.0f} | 1.00 |",
+        f"| `arm.inverse_dynamics`, dry | {one['hydroarm_dry']:.0f} | {one['pin_rnea'] / one['hydroarm_dry']:.2f}x |",
+        f"| `arm.inverse_dynamics`, sea water | {one['hydroarm_wet']:.0f} | {one['pin_rnea'] / one['hydroarm_wet']:.2f}x |",
+        "",
+        f"Batch of {res['states']:,} states, `lin2010` (one thread unless said):",
+        "",
+        "| what | ns per state | throughput vs `pin.rnea` loop |",
+        "| --- | ---: | ---: |",
+        f"| Python loop of `pin.rnea` (dry) | {b['pin_loop']:.0f} | 1.0 |",
+        f"| `inverse_dynamics`, dry | {b['dry']:.0f} | {b['pin_loop'] / b['dry']:.1f}x |",
+        f"| `inverse_dynamics`, dry, 2 threads | {two['dry']:.0f} | {b['pin_loop'] / two['dry']:.1f}x |",
+        f"| `inverse_dynamics`, sea water | {b['wet']:.0f} | {b['pin_loop'] / b['wet']:.1f}x |",
+        f"| `inverse_dynamics`, sea water, current {CURRENT} m/s | {b['current']:.0f} | {b['pin_loop'] / b['current']:.1f}x |",
+        f"| `inverse_dynamics`, sea water, 2 threads | {two['wet']:.0f} | {b['pin_loop'] / two['wet']:.1f}x |",
+        "",
+        f"Wet against dry, batch, one thread: {b['wet'] / b['dry']:.2f}x (still water), {b['current'] / b['dry']:.2f}x (current). "
+        f"Parts of the wet recursion alone (each with its kinematics): gravity and buoyancy (`gravity`) {b['part_gravity_and_buoyancy']:.0f} ns, "
+        f"velocity terms with added mass (`bias`) {b['part_added_mass_velocity']:.0f} ns, drag (`drag`) {b['part_drag']:.0f} ns per state.",
+        "",
+        f"Operation count of the dry recursion (`rnea_flops`, counted from the code): {flops} flops per `lin2010` state "
+        f"plus 3 `sin_cos`; at {b['dry']:.0f} ns per state that is {flops / b['dry']:.2f} GFLOP/s.",
+        "",
+        "Cost against the number of joints (random modified D-H arms, revolute joints), ns per evaluation:",
+        "",
+        "| n | RNEA batch | RNEA one call | `pin.rnea` | CRBA batch | CRBA one call | `pin.crba` | ABA batch | ABA one call | `pin.aba` |",
+        "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for n in sorted(sc):
+        r = sc[n]
+        cells = [f"{r[a][k]:.0f}" for a in ("rnea", "crba", "aba") for k in ("hydroarm_batch", "hydroarm_one", "pin_one")]
+        lines.append(f"| {n} | " + " | ".join(cells) + " |")
+    sizes = sorted(sc)
+    tail = [n for n in sizes if n >= 12]
+    slopes = {
+        a: slope(tail, [sc[n][a]["hydroarm_batch"] for n in tail]) for a in ("rnea", "crba", "aba")
+    }
+    per_joint = [sc[n]["rnea"]["hydroarm_batch"] / n for n in sizes]
+    lines += [
+        "",
+        f"Log-log slopes from n = 12 to 48 (hydroarm batch): RNEA {slopes['rnea']:.2f}, CRBA {slopes['crba']:.2f}, "
+        f"ABA {slopes['aba']:.2f}. RNEA per joint: " + ", ".join(f"{t:.0f}" for t in per_joint) + " ns.",
+    ]
+    return "\n".join(lines)
+
+
+def main() -> int:
+    repeat = 3 if ARGS.quick else 7
+    count = min(ARGS.states, 20_000) if ARGS.quick else ARGS.states
+    if ARGS.only_batch:
+        print(json.dumps(race(wet_batches(count), repeat)))
+        return 0
+    res = {
+        "machine": machine(),
+        "repeat": repeat,
+        "states": count,
+        "threads": ARGS.threads,
+        "lin2010": bench_lin2010(count, repeat),
+        "scaling": bench_scaling(repeat),
+    }
+    res["lin2010"]["rnea_flops"] = rnea_flops(3)
+    print(report(res))
+    if ARGS.plot:
+        plot(res["scaling"], ARGS.plot)
+    if ARGS.json:
+        from hydroarm._files import atomic_write
+
+        with atomic_write(ARGS.json) as f:
+            json.dump(res, f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
