@@ -26,6 +26,7 @@ pub mod error;
 pub mod hydro;
 pub mod io;
 pub mod model;
+pub mod sim;
 pub mod spatial;
 
 pub use algo::{

@@ -8,7 +8,19 @@ use crate::model::{Data, Model};
 use crate::spatial::{cross_motion, Vec6};
 
 /// ABA without size checks; fills `data.x, v, c, g, cv, ic (articulated), pa, u, d, uu, a, qdd`.
-pub(crate) fn aba_unchecked(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], tau: &[f64], fext: Option<&[Vec6]>) {
+///
+/// `armature[i]`, when given, is an inertia acting on `q̈_i` alone — an actuator's reflected
+/// rotor inertia `G² J_m` — added to the diagonal of the joint-space inertia, `(D' + diag(armature)) q̈`;
+/// in the recursion it adds to `D_i` (Featherstone 2008, §7.3 and §9.6).
+pub(crate) fn aba_unchecked(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    fext: Option<&[Vec6]>,
+    armature: Option<&[f64]>,
+) {
     let n = model.nv();
     let (mut v, mut g, mut c) = (Vec6::zeros(), model.gravity, base_current(model));
     for i in 0..n {
@@ -18,20 +30,20 @@ pub(crate) fn aba_unchecked(model: &Model, data: &mut Data, q: &[f64], qd: &[f64
         let vj = joint.s * qd[i];
         v = x.motion_to_child(&v) + vj;
         g = x.r.transpose() * g;
-        c = x.motion_to_child(&c);
+        c = c.map(|c| x.motion_to_child(&c));
         data.x[i] = x;
         data.v[i] = v;
         data.g[i] = g;
-        data.c[i] = c;
+        data.c[i] = c.unwrap_or_default();
         data.cv[i] = cross_motion(&v, &vj);
         data.ic[i] = model.bodies[i].inertia;
-        data.pa[i] = bias_force(model, i, &v, &c, &g, fext.map(|fe| &fe[i]), Terms::ALL);
+        data.pa[i] = bias_force(model, i, &v, c.as_ref(), &g, fext.map(|fe| &fe[i]), Terms::ALL);
     }
     for i in (0..n).rev() {
-        // U_i = I^A_i S_i ;  D_i = S_iᵀ U_i ;  u_i = τ_i - S_iᵀ p^A_i
+        // U_i = I^A_i S_i ;  D_i = S_iᵀ U_i + armature_i ;  u_i = τ_i - S_iᵀ p^A_i
         let s = model.joints[i].s;
         let u = data.ic[i] * s;
-        let d = s.dot(&u);
+        let d = s.dot(&u) + armature.map_or(0.0, |a| a[i]);
         let uu = tau[i] - s.dot(&data.pa[i]);
         data.u[i] = u;
         data.d[i] = d;
@@ -73,6 +85,6 @@ pub fn forward_dynamics<'d>(
     check_len("qd", qd, n)?;
     check_len("tau", tau, n)?;
     check_fext(fext, n)?;
-    aba_unchecked(model, data, q, qd, tau, fext);
+    aba_unchecked(model, data, q, qd, tau, fext, None);
     Ok(data.qdd.as_slice())
 }

@@ -1,0 +1,486 @@
+//! Controlled simulation: a reference, a controller with its own rate (zero-order hold), the
+//! joints' drives, and the arm as the plant, integrated by RK4 or adaptive Dormand–Prince —
+//! the seed's PD + feedforward experiment and its relatives, entirely in Rust.
+//!
+//! The plant is
+//!
+//! ```text
+//! (D'(q) + diag(G² J_m)) q̈ = τ - H(q, q̇) - G(q) - T(q, q̇) - b q̇ - τ_c tanh(q̇ / v_c)
+//! ```
+//!
+//! with `τ` the held, limited drive torque. The reflected rotor inertias are added inside the
+//! articulated-body recursion (its `D_i`), so the solve stays implicit in `q̈` like the added
+//! mass. `docs/simulation.md` gives the details.
+//!
+//! ```
+//! use hydroarm::sim::{simulate, Controller, Law, ModelChoice, Reference, Simulation};
+//! let arm = hydroarm::io::load_builtin("lin2010").unwrap();
+//! let reference = Reference::sine(&[0.5, 0.3, 0.5], &[0.25, 0.25, 0.5], &[0.0; 3], &[0.0, 0.5, 0.0]);
+//! let controller = Controller {
+//!     law: Law::PdFeedforward, model: ModelChoice::Wet,
+//!     kp: vec![100.0; 3], kd: vec![10.0; 3], ki: vec![0.0; 3], period: 1e-3,
+//! };
+//! let sim = Simulation::new(reference, controller, 3, 1.0, 1e-3);
+//! let run = simulate(&arm, &sim, None).unwrap();
+//! assert_eq!(run.t.len(), 1001);
+//! ```
+
+mod control;
+mod integrate;
+mod reference;
+mod spec;
+
+pub use control::{Actuator, Controller, Law, ModelChoice};
+pub use reference::{Reference, Sine, Spline};
+pub use spec::SimulationSpec;
+
+use crate::algo::aba::aba_unchecked;
+use crate::algo::{torque_terms, TERM_NAMES};
+use crate::error::{Error, Result};
+use crate::model::{Data, Model};
+use control::ControllerState;
+use integrate::{Dopri5, Rhs, Rk4};
+
+/// Names of the torque breakdown along a run: the arm's parts ([`TERM_NAMES`]), then the
+/// drives' rotor inertia `G² J_m q̈` and friction. They sum to the drive torque `τ`.
+pub const BREAKDOWN_NAMES: [&str; 9] = [
+    TERM_NAMES[0],
+    TERM_NAMES[1],
+    TERM_NAMES[2],
+    TERM_NAMES[3],
+    TERM_NAMES[4],
+    TERM_NAMES[5],
+    TERM_NAMES[6],
+    "rotor_inertia",
+    "friction",
+];
+
+/// How the state is advanced between samples.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Integrator {
+    /// Classical Runge–Kutta, fixed step `dt` (the sample interval).
+    Rk4,
+    /// Dormand–Prince 5(4), adaptive, local error below `atol + rtol |y|` per step; the
+    /// samples come from its dense output, the steps end on the controller's ticks.
+    Dopri5 {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance (rad, rad/s).
+        atol: f64,
+    },
+}
+
+/// Everything a run needs besides the arm.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Simulation {
+    /// What the joints should follow.
+    pub reference: Reference,
+    /// The control law, its gains and rate.
+    pub controller: Controller,
+    /// One drive per joint.
+    pub actuators: Vec<Actuator>,
+    /// How the state is advanced.
+    pub integrator: Integrator,
+    /// Simulated time, s; samples at `k · dt` for `k = 0..=round(duration / dt)`.
+    pub duration: f64,
+    /// Sample interval, s (also the RK4 step).
+    pub dt: f64,
+    /// Initial `(q, q̇)`; `None` starts on the reference.
+    pub initial: Option<(Vec<f64>, Vec<f64>)>,
+    /// Record the torque breakdown ([`BREAKDOWN_NAMES`]) at every sample.
+    pub record_terms: bool,
+}
+
+impl Simulation {
+    /// A run of `duration` s sampled (and RK4-integrated) every `dt` s with ideal drives,
+    /// starting on the reference, recording the breakdown.
+    pub fn new(reference: Reference, controller: Controller, dof: usize, duration: f64, dt: f64) -> Simulation {
+        Simulation {
+            reference,
+            controller,
+            actuators: vec![Actuator::IDEAL; dof],
+            integrator: Integrator::Rk4,
+            duration,
+            dt,
+            initial: None,
+            record_terms: true,
+        }
+    }
+
+    /// Number of samples, `round(duration / dt) + 1`.
+    pub fn samples(&self) -> usize {
+        (self.duration / self.dt).round() as usize + 1
+    }
+
+    /// Samples per controller tick.
+    fn ticks(&self) -> usize {
+        ((self.controller.period / self.dt).round() as usize).max(1)
+    }
+
+    /// Check sizes and values against the arm, naming the offending field.
+    pub fn check(&self, model: &Model) -> Result<()> {
+        let n = model.nv();
+        let positive = |arg: &str, x: f64| -> Result<()> {
+            if x.is_finite() && x > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::value(arg, format!("must be positive and finite, got {x}")))
+            }
+        };
+        positive("dt", self.dt)?;
+        positive("duration", self.duration)?;
+        if self.duration < self.dt {
+            return Err(Error::value("duration", format!("shorter than one step dt = {}", self.dt)));
+        }
+        let steps = self.duration / self.dt;
+        if (steps - steps.round()).abs() > 1e-6 * steps.max(1.0) {
+            return Err(Error::value("duration", format!("must be a whole number of steps dt = {} (got {steps} steps)", self.dt)));
+        }
+        if self.reference.dof() != n {
+            return Err(Error::value("reference", format!("drives {} joints, the arm has {n}", self.reference.dof())));
+        }
+        check_reference(&self.reference)?;
+        let c = &self.controller;
+        positive("controller.period", c.period)?;
+        let ratio = c.period / self.dt;
+        if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 * ratio {
+            return Err(Error::value(
+                "controller.period",
+                format!("must be a whole multiple of dt = {} (got {} = {ratio} dt)", self.dt, c.period),
+            ));
+        }
+        for (name, gains) in [("controller.kp", &c.kp), ("controller.kd", &c.kd), ("controller.ki", &c.ki)] {
+            if gains.len() != n {
+                return Err(Error::shape(name, format!("({n},)"), format!("({},)", gains.len())));
+            }
+            if let Some(i) = gains.iter().position(|g| !(g.is_finite() && *g >= 0.0)) {
+                return Err(Error::value(name, format!("entry {i} must be finite and non-negative, got {}", gains[i])));
+            }
+        }
+        if c.law == Law::ComputedTorque && c.model == ModelChoice::None {
+            return Err(Error::value("controller.model", "computed torque needs a model (\"dry\" or \"wet\")"));
+        }
+        if self.actuators.len() != n {
+            return Err(Error::shape("actuator", format!("{n} drives"), format!("{}", self.actuators.len())));
+        }
+        for (i, a) in self.actuators.iter().enumerate() {
+            let fields = [
+                ("gear_ratio", a.gear_ratio, true),
+                ("rotor_inertia", a.rotor_inertia, false),
+                ("viscous", a.viscous, false),
+                ("coulomb", a.coulomb, false),
+                ("coulomb_velocity", a.coulomb_velocity, true),
+                ("torque_limit", a.torque_limit, true),
+                ("speed_limit", a.speed_limit, true),
+            ];
+            for (name, x, strict) in fields {
+                let ok = !x.is_nan() && if strict { x > 0.0 } else { x >= 0.0 } && (x.is_finite() || name.ends_with("limit"));
+                if !ok {
+                    let want = if strict { "positive" } else { "non-negative" };
+                    return Err(Error::value(format!("actuator.{name}"), format!("joint {i}: must be {want}, got {x}")));
+                }
+            }
+        }
+        match self.integrator {
+            Integrator::Rk4 => {}
+            Integrator::Dopri5 { rtol, atol } => {
+                positive("rtol", rtol)?;
+                positive("atol", atol)?;
+            }
+        }
+        if let Some((q0, qd0)) = &self.initial {
+            crate::algo::check_len("initial_q", q0, n)?;
+            crate::algo::check_len("initial_qd", qd0, n)?;
+        }
+        Ok(())
+    }
+}
+
+fn check_reference(r: &Reference) -> Result<()> {
+    let finite = |arg: &str, xs: &[f64]| -> Result<()> {
+        match xs.iter().position(|x| !x.is_finite()) {
+            Some(i) => Err(Error::value(arg, format!("entry {i} is not finite"))),
+            None => Ok(()),
+        }
+    };
+    match r {
+        Reference::Sines { offset, terms } => {
+            finite("reference.offset", offset)?;
+            for (i, ts) in terms.iter().enumerate() {
+                for s in ts {
+                    if !(s.amplitude.is_finite() && s.phase.is_finite() && s.frequency.is_finite() && s.frequency >= 0.0) {
+                        return Err(Error::value("reference", format!("joint {i}: a sine needs finite amplitude and phase and a non-negative frequency")));
+                    }
+                }
+            }
+        }
+        Reference::Quintic { start, goal, t_start, move_time } => {
+            finite("reference.start", start)?;
+            finite("reference.goal", goal)?;
+            if start.len() != goal.len() {
+                return Err(Error::shape("reference.goal", format!("({},)", start.len()), format!("({},)", goal.len())));
+            }
+            finite("reference.t_start", &[*t_start])?;
+            if !(move_time.is_finite() && *move_time > 0.0) {
+                return Err(Error::value("reference.move_time", format!("must be positive, got {move_time}")));
+            }
+        }
+        Reference::Waypoints(_) => {}
+    }
+    Ok(())
+}
+
+/// A run, sampled at `t`. Arrays are row-major `(samples, n)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectory {
+    /// Number of joints.
+    pub dof: usize,
+    /// Sample times, s.
+    pub t: Vec<f64>,
+    /// Joint positions.
+    pub q: Vec<f64>,
+    /// Joint velocities.
+    pub qd: Vec<f64>,
+    /// Joint accelerations (the plant's, under the held command).
+    pub qdd: Vec<f64>,
+    /// Drive torques at the joints: the held, limited command.
+    pub tau: Vec<f64>,
+    /// Reference positions.
+    pub q_ref: Vec<f64>,
+    /// Reference velocities.
+    pub qd_ref: Vec<f64>,
+    /// The breakdown of `tau`, one `(samples, n)` array per name in [`BREAKDOWN_NAMES`]
+    /// (empty unless recorded).
+    pub terms: Vec<Vec<f64>>,
+    /// Integration steps taken (accepted, for Dormand–Prince).
+    pub steps: usize,
+    /// Steps rejected by the error control (Dormand–Prince).
+    pub rejected: usize,
+}
+
+/// The plant `ẏ = f(y)`, `y = [q; q̇]`, under a held drive torque `u`.
+struct Plant<'a> {
+    model: &'a Model,
+    data: Data,
+    actuators: &'a [Actuator],
+    armature: Vec<f64>,
+    u: Vec<f64>,
+    tau: Vec<f64>,
+}
+
+impl Rhs for Plant<'_> {
+    fn eval(&mut self, y: &[f64], dy: &mut [f64]) {
+        let n = self.u.len();
+        let (q, qd) = y.split_at(n);
+        // τ_net = u - b q̇ - τ_c tanh(q̇ / v_c) ;  q̈ = (D' + diag A)⁻¹ (τ_net - h)   (ABA)
+        for i in 0..n {
+            self.tau[i] = self.u[i] - self.actuators[i].friction(qd[i]);
+        }
+        aba_unchecked(self.model, &mut self.data, q, qd, &self.tau, None, Some(&self.armature));
+        dy[..n].copy_from_slice(qd);
+        dy[n..].copy_from_slice(self.data.qdd.as_slice());
+    }
+}
+
+/// The first non-finite entry of a state `[q; q̇]`, as an error at time `t`.
+fn non_finite(model: &Model, t: f64, y: &[f64]) -> Option<Error> {
+    let n = model.nv();
+    let j = y.iter().position(|x| !x.is_finite())?;
+    let (what, i) = if j < n { ("position", j) } else { ("velocity", j - n) };
+    Some(Error::Simulation {
+        time: t,
+        message: format!(
+            "the {what} of joint {} '{}' is no longer finite ({}); the run diverged (gains too high for the step, or dt too large)",
+            i + 1,
+            model.joints[i].name,
+            y[j]
+        ),
+    })
+}
+
+/// Run `sim` on `model` (the plant). `progress(fraction)` is called about a hundred times
+/// along the run; returning `false` stops it with an error.
+///
+/// The controller ticks every `controller.period`; at each tick it reads the state and the
+/// reference, computes the demand, and the drives' limits give the torque held until the
+/// next tick. Each sample records the state, the held torque and (if asked) its breakdown.
+pub fn simulate(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn FnMut(f64) -> bool>) -> Result<Trajectory> {
+    sim.check(model)?;
+    let n = model.nv();
+    let samples = sim.samples();
+    let ticks = sim.ticks();
+    let dry;
+    let control_model = match sim.controller.model {
+        ModelChoice::None => None,
+        ModelChoice::Wet => Some(model),
+        ModelChoice::Dry => {
+            dry = model.with_fluid(None);
+            Some(&dry)
+        }
+    };
+    let mut ctl = ControllerState::new(&sim.controller, control_model, n, Data::new(model));
+    let mut plant = Plant {
+        model,
+        data: Data::new(model),
+        actuators: &sim.actuators,
+        armature: sim.actuators.iter().map(Actuator::armature).collect(),
+        u: vec![0.0; n],
+        tau: vec![0.0; n],
+    };
+    let mut out = Trajectory {
+        dof: n,
+        t: Vec::with_capacity(samples),
+        q: Vec::with_capacity(samples * n),
+        qd: Vec::with_capacity(samples * n),
+        qdd: Vec::with_capacity(samples * n),
+        tau: Vec::with_capacity(samples * n),
+        q_ref: Vec::with_capacity(samples * n),
+        qd_ref: Vec::with_capacity(samples * n),
+        terms: if sim.record_terms { vec![Vec::with_capacity(samples * n); BREAKDOWN_NAMES.len()] } else { vec![] },
+        steps: 0,
+        rejected: 0,
+    };
+    let (mut qr, mut qdr, mut qddr) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut qf, mut qdf, mut qddf) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut y = vec![0.0; 2 * n];
+    match &sim.initial {
+        Some((q0, qd0)) => {
+            y[..n].copy_from_slice(q0);
+            y[n..].copy_from_slice(qd0);
+        }
+        None => {
+            sim.reference.eval(0.0, &mut qr, &mut qdr, &mut qddr);
+            y[..n].copy_from_slice(&qr);
+            y[n..].copy_from_slice(&qdr);
+        }
+    }
+    let mut rk4 = Rk4::new(2 * n);
+    let mut dopri = match sim.integrator {
+        Integrator::Dopri5 { rtol, atol } => Some(Dopri5::new(2 * n, rtol, atol, sim.controller.period.min(sim.dt))),
+        Integrator::Rk4 => None,
+    };
+    let period = ticks as f64 * sim.dt;
+    let mut demand = vec![0.0; n];
+    let report_every = (samples / 100).max(1);
+    let mut sample_times = Vec::with_capacity(ticks);
+    let mut k = 0;
+    loop {
+        // the tick at t_k: demand from the state and the reference, then the drives' limits
+        let t = k as f64 * sim.dt;
+        sim.reference.eval(t, &mut qr, &mut qdr, &mut qddr);
+        sim.reference.eval(t + 0.5 * period, &mut qf, &mut qdf, &mut qddf);
+        let (q, qd) = y.split_at(n);
+        ctl.command(q, qd, (&qr, &qdr, &qddr), (&qf, &qdf, &qddf), &sim.actuators, period, &mut demand);
+        for i in 0..n {
+            plant.u[i] = sim.actuators[i].limit(demand[i], qd[i]);
+        }
+        if let Some(i) = plant.u.iter().position(|u| !u.is_finite()) {
+            return Err(Error::Simulation {
+                time: t,
+                message: format!("the torque of joint {} '{}' is not finite", i + 1, model.joints[i].name),
+            });
+        }
+        record(model, sim, &mut plant, &mut out, t, &y, &qr, &qdr)?;
+        if k + 1 >= samples {
+            break;
+        }
+        // hold u over the samples up to the next tick (or the end)
+        let last = (k + ticks).min(samples - 1);
+        match dopri.as_mut() {
+            None => {
+                for j in k..last {
+                    rk4.step(&mut plant, &mut y, sim.dt);
+                    out.steps += 1;
+                    let tj = (j + 1) as f64 * sim.dt;
+                    if let Some(e) = non_finite(model, tj, &y) {
+                        return Err(e);
+                    }
+                    if j + 1 < last {
+                        sim.reference.eval(tj, &mut qr, &mut qdr, &mut qddr);
+                        record(model, sim, &mut plant, &mut out, tj, &y, &qr, &qdr)?;
+                    }
+                }
+            }
+            Some(dp) => {
+                sample_times.clear();
+                sample_times.extend((k + 1..last).map(|j| j as f64 * sim.dt));
+                let (t0, t1) = (t, last as f64 * sim.dt);
+                let mut pending: Vec<(f64, Vec<f64>)> = Vec::new();
+                let before = dp.accepted;
+                dp.advance(&mut plant, &mut y, t0, t1, &sample_times, |ts, ys| pending.push((ts, ys.to_vec())))
+                    .map_err(|tf| non_finite(model, tf, &[f64::NAN]).unwrap_or_else(|| unreachable!()))
+                    .or_else(|_| Err(diverged(model, t0, &y)))?;
+                out.steps += dp.accepted - before;
+                out.rejected = dp.rejected;
+                for (ts, ys) in pending.iter().filter(|(ts, _)| *ts < t1) {
+                    if let Some(e) = non_finite(model, *ts, ys) {
+                        return Err(e);
+                    }
+                    sim.reference.eval(*ts, &mut qr, &mut qdr, &mut qddr);
+                    record(model, sim, &mut plant, &mut out, *ts, ys, &qr, &qdr)?;
+                }
+                if let Some(e) = non_finite(model, t1, &y) {
+                    return Err(e);
+                }
+            }
+        }
+        let k_prev = k;
+        k = last;
+        if let Some(cb) = progress.as_mut() {
+            if k / report_every != k_prev / report_every && !cb(k as f64 / (samples - 1) as f64) {
+                return Err(Error::Simulation { time: k as f64 * sim.dt, message: "stopped by the caller".into() });
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The error for a Dormand–Prince interval whose error estimate stopped being finite.
+fn diverged(model: &Model, t: f64, y: &[f64]) -> Error {
+    non_finite(model, t, y).unwrap_or_else(|| Error::Simulation {
+        time: t,
+        message: "the state stopped being finite within a step (the error estimate is not finite)".into(),
+    })
+}
+
+/// Append one sample: state, held torque, reference, and the plant's `q̈` and breakdown.
+#[allow(clippy::too_many_arguments)]
+fn record(
+    model: &Model,
+    sim: &Simulation,
+    plant: &mut Plant<'_>,
+    out: &mut Trajectory,
+    t: f64,
+    y: &[f64],
+    qr: &[f64],
+    qdr: &[f64],
+) -> Result<()> {
+    let n = model.nv();
+    let (q, qd) = y.split_at(n);
+    let mut dy = vec![0.0; 2 * n];
+    plant.eval(y, &mut dy);
+    let qdd = &dy[n..];
+    out.t.push(t);
+    out.q.extend_from_slice(q);
+    out.qd.extend_from_slice(qd);
+    out.qdd.extend_from_slice(qdd);
+    out.tau.extend_from_slice(&plant.u);
+    out.q_ref.extend_from_slice(qr);
+    out.qd_ref.extend_from_slice(qdr);
+    if sim.record_terms {
+        // τ = Σ_k τ^k(q, q̇, q̈) + G² J_m q̈ + τ_f(q̇)
+        let parts = torque_terms(model, &mut plant.data, q, qd, qdd)?;
+        for (k, p) in parts.parts.iter().enumerate() {
+            out.terms[k].extend_from_slice(p);
+        }
+        let base = TERM_NAMES.len();
+        for i in 0..n {
+            out.terms[base].push(plant.armature[i] * qdd[i]);
+            out.terms[base + 1].push(sim.actuators[i].friction(qd[i]));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,298 @@
+//! The rollout's identities: exact feedforward tracks, energy is kept in vacuum, limits hold,
+//! the breakdown sums to the torque, the references are smooth, divergence is reported.
+
+use super::*;
+use crate::algo::crba::crba_unchecked;
+use crate::algo::kinematics::kinematics;
+use crate::io::load_builtin;
+
+fn lin2010() -> Model {
+    load_builtin("lin2010").unwrap()
+}
+
+fn seed_reference() -> Reference {
+    Reference::sine(&[0.6, 0.4, 0.8], &[0.2, 0.25, 0.4], &[0.0, 0.5, 1.0], &[0.0, 0.6, 0.0])
+}
+
+fn pd(model: ModelChoice, kp: f64, kd: f64) -> Controller {
+    Controller { law: Law::PdFeedforward, model, kp: vec![kp; 3], kd: vec![kd; 3], ki: vec![0.0; 3], period: 1e-3 }
+}
+
+/// PD + feedforward with each joint's loop critically damped at `hz` on its inertia
+/// `D'_ii(q_ref(0))` (the wrist's is 4e-4 kg m²: equal gains would be far too stiff for it).
+fn pd_tuned(arm: &Model, model: ModelChoice, hz: f64) -> Controller {
+    let (mut q, mut qd, mut qdd) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    seed_reference().eval(0.0, &mut q, &mut qd, &mut qdd);
+    let mut data = Data::new(arm);
+    crba_unchecked(arm, &mut data, &q);
+    let w = std::f64::consts::TAU * hz;
+    let m: Vec<f64> = (0..3).map(|i| data.m[(i, i)]).collect();
+    Controller {
+        law: Law::PdFeedforward,
+        model,
+        kp: m.iter().map(|m| m * w * w).collect(),
+        kd: m.iter().map(|m| 2.0 * w * m).collect(),
+        ki: vec![0.0; 3],
+        period: 1e-3,
+    }
+}
+
+fn rows(x: &[f64], n: usize) -> impl Iterator<Item = &[f64]> {
+    x.chunks(n)
+}
+
+fn max_error(run: &Trajectory) -> f64 {
+    run.q.iter().zip(&run.q_ref).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+}
+
+/// `½ q̇ᵀ D(q) q̇ - Σ m g·c` of a dry arm, payload included.
+fn energy(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) -> f64 {
+    let n = model.nv();
+    crba_unchecked(model, data, q);
+    let v = nalgebra::DVector::from_column_slice(qd);
+    let kinetic = 0.5 * (v.transpose() * &data.m * &v)[(0, 0)];
+    kinematics(model, data, q);
+    let mut potential = 0.0;
+    for i in 0..n {
+        let c = data.o[i].apply(&model.links[i].com);
+        potential -= model.links[i].mass * model.gravity.dot(&c);
+    }
+    if let Some(p) = &model.payload {
+        let c = data.o[n - 1].apply(&model.tool.apply(&p.com));
+        potential -= p.mass * model.gravity.dot(&c);
+    }
+    kinetic + potential
+}
+
+#[test]
+fn exact_wet_feedforward_tracks_below_1e_5() {
+    let arm = lin2010();
+    let sim = Simulation::new(seed_reference(), pd_tuned(&arm, ModelChoice::Wet, 5.0), 3, 10.0, 1e-3);
+    let run = simulate(&arm, &sim, None).unwrap();
+    let e = max_error(&run);
+    assert!(e < 1e-5, "max tracking error {e}");
+}
+
+#[test]
+fn dry_feedforward_in_water_tracks_worse() {
+    let arm = lin2010();
+    let run = |m| simulate(&arm, &Simulation::new(seed_reference(), pd_tuned(&arm, m, 5.0), 3, 5.0, 1e-3), None).unwrap();
+    let (wet, dry, none) = (run(ModelChoice::Wet), run(ModelChoice::Dry), run(ModelChoice::None));
+    let (ew, ed, en) = (max_error(&wet), max_error(&dry), max_error(&none));
+    assert!(ed > 100.0 * ew, "dry {ed} vs wet {ew}");
+    assert!(ed > 1e-3, "dry feedforward error {ed} should be visible");
+    assert!(en > ed, "no feedforward {en} vs dry {ed}");
+}
+
+#[test]
+fn rk4_keeps_energy_in_vacuum() {
+    let arm = lin2010().with_fluid(None);
+    let mut sim = Simulation::new(seed_reference(), pd(ModelChoice::None, 0.0, 0.0), 3, 10.0, 1e-3);
+    sim.initial = Some((vec![0.3, 0.9, -0.4], vec![1.0, -0.5, 2.0]));
+    sim.record_terms = false;
+    let run = simulate(&arm, &sim, None).unwrap();
+    assert!(run.tau.iter().all(|t| *t == 0.0));
+    let mut data = Data::new(&arm);
+    let e: Vec<f64> = rows(&run.q, 3).zip(rows(&run.qd, 3)).map(|(q, qd)| energy(&arm, &mut data, q, qd)).collect();
+    let kinetic_max = rows(&run.q, 3)
+        .zip(rows(&run.qd, 3))
+        .map(|(q, qd)| {
+            crba_unchecked(&arm, &mut data, q);
+            let v = nalgebra::DVector::from_column_slice(qd);
+            0.5 * (v.transpose() * &data.m * &v)[(0, 0)]
+        })
+        .fold(0.0, f64::max);
+    let scale = e[0].abs().max(kinetic_max);
+    let drift = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max) / scale;
+    assert!(drift < 1e-6, "relative energy drift {drift}");
+}
+
+#[test]
+fn dopri5_keeps_energy_within_its_tolerance_and_matches_rk4() {
+    let arm = lin2010().with_fluid(None);
+    let mut sim = Simulation::new(seed_reference(), pd(ModelChoice::None, 0.0, 0.0), 3, 10.0, 1e-3);
+    sim.initial = Some((vec![0.3, 0.9, -0.4], vec![1.0, -0.5, 2.0]));
+    sim.record_terms = false;
+    // a slow controller (10 Hz) lets the steps grow across the 1 ms samples (dense output)
+    sim.controller.period = 0.1;
+    let rk = simulate(&arm, &sim, None).unwrap();
+    let tol = 1e-9;
+    sim.integrator = Integrator::Dopri5 { rtol: tol, atol: tol };
+    let dp = simulate(&arm, &sim, None).unwrap();
+    assert_eq!(dp.t.len(), rk.t.len());
+    assert!(dp.steps < rk.steps, "adaptive steps {} should be fewer than RK4's {}", dp.steps, rk.steps);
+    let mut data = Data::new(&arm);
+    let e: Vec<f64> = rows(&dp.q, 3).zip(rows(&dp.qd, 3)).map(|(q, qd)| energy(&arm, &mut data, q, qd)).collect();
+    let drift = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max) / e[0].abs().max(1.0);
+    // local error ≤ tol per step, over ~steps steps
+    assert!(drift < tol * dp.steps as f64, "relative energy drift {drift} over {} steps", dp.steps);
+    let gap = dp.q.iter().zip(&rk.q).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(gap < 1e-5, "Dormand–Prince vs RK4: {gap}");
+}
+
+#[test]
+fn torque_and_speed_limits_hold() {
+    let arm = lin2010();
+    let mut sim = Simulation::new(seed_reference(), pd_tuned(&arm, ModelChoice::Wet, 10.0), 3, 4.0, 1e-3);
+    sim.initial = Some((vec![1.0, -0.5, 1.0], vec![0.0; 3]));
+    let limits = [8.0, 6.0, 1.5];
+    for (a, l) in sim.actuators.iter_mut().zip(limits) {
+        a.torque_limit = l;
+        a.speed_limit = 1.5;
+    }
+    let run = simulate(&arm, &sim, None).unwrap();
+    for (row, qd) in rows(&run.tau, 3).zip(rows(&run.qd, 3)) {
+        for i in 0..3 {
+            assert!(row[i].abs() <= limits[i], "joint {i}: |τ| = {} > {}", row[i], limits[i]);
+            // above the speed limit no torque pushes further
+            assert!(!(qd[i].abs() >= 1.5 && row[i] * qd[i] > 0.0));
+        }
+    }
+    let saturated = rows(&run.tau, 3).filter(|r| r.iter().zip(limits).any(|(t, l)| t.abs() == l)).count();
+    assert!(saturated > 0, "the test should reach the torque limit");
+}
+
+#[test]
+fn breakdown_sums_to_the_drive_torque() {
+    let arm = lin2010();
+    let mut sim = Simulation::new(seed_reference(), pd_tuned(&arm, ModelChoice::Dry, 5.0), 3, 1.0, 1e-3);
+    for a in &mut sim.actuators {
+        a.gear_ratio = 100.0;
+        a.rotor_inertia = 1.35e-5;
+        a.viscous = 0.2;
+        a.coulomb = 0.5;
+    }
+    let run = simulate(&arm, &sim, None).unwrap();
+    assert_eq!(run.terms.len(), BREAKDOWN_NAMES.len());
+    for (k, tau) in run.tau.iter().enumerate() {
+        let sum: f64 = run.terms.iter().map(|p| p[k]).sum();
+        assert!((sum - tau).abs() < 1e-9 * (1.0 + tau.abs()), "sample {k}: {sum} vs {tau}");
+    }
+    assert!(run.terms[7].iter().any(|x| x.abs() > 1e-3), "rotor inertia should show");
+}
+
+#[test]
+fn armature_adds_to_the_mass_matrix_diagonal() {
+    let arm = lin2010();
+    let (q, qd, tau) = ([0.3, 0.8, -0.2], [0.4, -0.3, 0.9], [1.0, -2.0, 0.5]);
+    let armature = [0.135, 0.135, 0.05];
+    let mut data = Data::new(&arm);
+    let z = [0.0; 3];
+    let h = crate::inverse_dynamics(&arm, &mut data, &q, &qd, &z).unwrap().to_vec();
+    crba_unchecked(&arm, &mut data, &q);
+    let mut m = data.m.clone();
+    for i in 0..3 {
+        m[(i, i)] += armature[i];
+    }
+    let rhs = nalgebra::DVector::from_iterator(3, (0..3).map(|i| tau[i] - h[i]));
+    let want = m.cholesky().unwrap().solve(&rhs);
+    aba_unchecked(&arm, &mut data, &q, &qd, &tau, None, Some(&armature));
+    for i in 0..3 {
+        assert!((data.qdd[i] - want[i]).abs() < 1e-10, "{} vs {}", data.qdd[i], want[i]);
+    }
+}
+
+#[test]
+fn zero_order_hold_at_the_controller_rate() {
+    let arm = lin2010();
+    let mut sim = Simulation::new(seed_reference(), pd_tuned(&arm, ModelChoice::Wet, 2.0), 3, 0.2, 1e-3);
+    sim.controller.period = 0.01;
+    let run = simulate(&arm, &sim, None).unwrap();
+    for k in 0..run.t.len() {
+        let tick = k - k % 10;
+        assert_eq!(&run.tau[3 * k..3 * k + 3], &run.tau[3 * tick..3 * tick + 3], "sample {k}");
+    }
+    assert_ne!(&run.tau[0..3], &run.tau[30..33]);
+    sim.controller.period = 0.0015;
+    assert!(matches!(simulate(&arm, &sim, None), Err(Error::Value { arg, .. }) if arg == "controller.period"));
+}
+
+#[test]
+fn references_have_consistent_derivatives() {
+    let spline = Reference::waypoints(&[0.0, 0.5, 1.2, 2.0], &[vec![0.0, 1.0], vec![0.4, -0.2], vec![-0.3, 0.5], vec![0.1, 0.1]], 2)
+        .unwrap();
+    let quintic = Reference::Quintic { start: vec![0.0, 1.0], goal: vec![1.0, -1.0], t_start: 0.2, move_time: 1.5 };
+    let sines = Reference::Sines {
+        offset: vec![0.1, 0.0],
+        terms: vec![
+            vec![Sine { amplitude: 0.3, frequency: 0.5, phase: 0.2 }, Sine { amplitude: 0.1, frequency: 2.0, phase: 0.0 }],
+            vec![],
+        ],
+    };
+    let h = 1e-5;
+    for r in [&spline, &quintic, &sines] {
+        let (mut q, mut qd, mut qdd) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        let (mut qp, mut qdp, mut qm, mut qdm) = ([0.0; 2], [0.0; 2], [0.0; 2], [0.0; 2]);
+        for k in 1..40 {
+            let t = 0.0537 * k as f64;
+            r.eval(t, &mut q, &mut qd, &mut qdd);
+            r.eval(t + h, &mut qp, &mut qdp, &mut [0.0; 2]);
+            r.eval(t - h, &mut qm, &mut qdm, &mut [0.0; 2]);
+            for i in 0..2 {
+                assert!(((qp[i] - qm[i]) / (2.0 * h) - qd[i]).abs() < 1e-6, "{r:?} t={t} q̇");
+                assert!(((qdp[i] - qdm[i]) / (2.0 * h) - qdd[i]).abs() < 1e-5, "{r:?} t={t} q̈");
+            }
+        }
+    }
+    // the spline passes through its waypoints and starts and ends at rest
+    let (mut q, mut qd, mut qdd) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+    spline.eval(1.2, &mut q, &mut qd, &mut qdd);
+    assert!((q[0] + 0.3).abs() < 1e-12 && (q[1] - 0.5).abs() < 1e-12);
+    spline.eval(0.0, &mut q, &mut qd, &mut qdd);
+    assert_eq!(qd, [0.0; 2]);
+    quintic.eval(1.7, &mut q, &mut qd, &mut qdd);
+    assert!((q[0] - 1.0).abs() < 1e-12 && qd[0].abs() < 1e-12);
+    let bad = Reference::waypoints(&[0.0, 1.0, 1.0], &[vec![0.0], vec![1.0], vec![2.0]], 1);
+    assert!(matches!(bad, Err(Error::Value { arg, message }) if arg == "reference.t" && message.contains("increase")));
+}
+
+#[test]
+fn a_diverging_run_names_the_time_and_the_joint() {
+    let arm = lin2010();
+    // stiff gains at a 20 ms step: explicit integration blows up
+    let mut sim = Simulation::new(seed_reference(), pd(ModelChoice::Wet, 1e5, 0.0), 3, 5.0, 0.02);
+    sim.controller.period = 0.02;
+    sim.initial = Some((vec![0.5, 0.0, 0.5], vec![0.0; 3]));
+    match simulate(&arm, &sim, None) {
+        Err(Error::Simulation { time, message }) => {
+            assert!(time > 0.0 && time < 5.0);
+            assert!(message.contains("joint") && message.contains('\''), "{message}");
+        }
+        other => panic!("expected a simulation error, got {other:?}"),
+    }
+}
+
+#[test]
+fn spec_defaults_and_errors() {
+    let arm = lin2010();
+    let spec: SimulationSpec = toml::from_str(
+        r#"
+        duration = 2.0
+        [reference]
+        kind = "sine"
+        amplitude = [0.5, 0.3, 0.5]
+        frequency = 0.25
+        [controller]
+        kind = "pd_feedforward"
+        "#,
+    )
+    .unwrap();
+    let sim = spec.build(&arm).unwrap();
+    assert_eq!(sim.samples(), 2001);
+    assert_eq!(sim.controller.period, 1e-3);
+    // default gains: critically damped at 5 Hz on each joint's inertia
+    let w = std::f64::consts::TAU * 5.0;
+    assert!((sim.controller.kd[0] / sim.controller.kp[0] - 2.0 / w).abs() < 1e-12);
+    let mut bad = spec.clone();
+    bad.controller.as_mut().unwrap().kp = Some(PerJointAlias::Each(vec![1.0, 2.0]));
+    assert!(matches!(bad.build(&arm), Err(Error::Value { arg, .. }) if arg == "controller.kp"));
+    let mut bad = spec.clone();
+    bad.dt = Some(-1e-3);
+    assert!(matches!(bad.build(&arm), Err(Error::Value { arg, .. }) if arg == "dt"));
+    let mut bad = spec;
+    bad.controller.as_mut().unwrap().model = Some("moist".into());
+    assert!(matches!(bad.build(&arm), Err(Error::Value { arg, message }) if arg == "controller.model" && message.contains("\"wet\"")));
+    assert!(toml::from_str::<SimulationSpec>("[reference]\nkind = \"sine\"\namplitude = 1.0\nfrequency = 1.0\nphaze = 0.0").is_err());
+}
+
+use spec::PerJoint as PerJointAlias;
