@@ -57,15 +57,43 @@ pub fn load_builtin(name: &str) -> Result<Model> {
     load(name)
 }
 
-/// Parse and validate model-file text; `file` names it in errors.
+/// Parse and validate model-file text; `file` names it in errors and warnings.
+///
+/// Every error is one line, `FILE:LINE: FIELD: FAULT` (the line where the file has the field
+/// or its table); every warning in [`Model::warnings`] has the same form.
 pub fn load_str(text: &str, file: &str) -> Result<Model> {
     let schema: FileSchema = toml::from_str(text).map_err(|e| locate::toml_error(text, file, &e))?;
-    build(&schema, text).map_err(|e| match e {
-        Error::Model { field, message, .. } => {
-            Error::Model { file: file.into(), line: locate::field_line(text, &field), field, message }
-        }
+    let mut warnings = vec![];
+    let mut model = build(&schema, &mut warnings).map_err(|e| match e {
+        Error::Model { field, message, .. } => Error::Model {
+            file: file.into(),
+            line: locate::field_line(text, &field),
+            field: locate::one_line(&field),
+            message: locate::one_line(&message),
+        },
         other => other,
-    })
+    })?;
+    model.warnings = warnings
+        .into_iter()
+        .map(|w| {
+            let e = Error::Model { file: file.into(), line: locate::field_line(text, &w.field), field: w.field, message: w.message };
+            locate::one_line(&e.to_string())
+        })
+        .collect();
+    Ok(model)
+}
+
+/// A suspicious but usable value, found while building.
+struct Warning {
+    field: String,
+    message: String,
+}
+
+/// The warnings of one build.
+type Warnings = Vec<Warning>;
+
+fn warn(warnings: &mut Warnings, field: impl Into<String>, message: impl Into<String>) {
+    warnings.push(Warning { field: field.into(), message: message.into() });
 }
 
 fn err<T>(field: impl Into<String>, message: impl Into<String>) -> Result<T> {
@@ -105,7 +133,9 @@ fn non_negative(field: &str, x: f64) -> Result<f64> {
 /// An angle given in radians (`key`) or degrees (`key_deg`), not both.
 fn angle(prefix: &str, key: &str, rad: Option<f64>, deg: Option<f64>) -> Result<f64> {
     match (rad, deg) {
-        (Some(_), Some(_)) => err(format!("{prefix}.{key}"), format!("give `{key}` (rad) or `{key}_deg`, not both")),
+        (Some(_), Some(_)) => {
+            err(format!("{prefix}.{key}"), format!("conflicting units: `{key}_deg` is given too (give radians or degrees, not both)"))
+        }
         (Some(r), None) => {
             finite(&format!("{prefix}.{key}"), &[r])?;
             Ok(r)
@@ -119,17 +149,25 @@ fn angle(prefix: &str, key: &str, rad: Option<f64>, deg: Option<f64>) -> Result<
 }
 
 /// An inertia tensor about the centre of mass: symmetric, positive definite, principal
-/// moments obeying the triangle inequality.
+/// moments obeying the triangle inequality `I1 <= I2 + I3` (and its permutations).
 fn inertia(field: &str, m: [[f64; 3]; 3]) -> Result<Mat3> {
     finite(field, &m.concat())?;
     let i = Mat3::from_fn(|r, c| m[r][c]);
-    let scale = i.abs().max().max(f64::MIN_POSITIVE);
-    if (i - i.transpose()).abs().max() > 1e-9 * scale {
-        return err(field, "must be symmetric");
+    // work on I / max|I_rc| so that neither tiny nor huge entries under- or overflow
+    let scale = i.abs().max();
+    if scale == 0.0 {
+        return err(field, "must be positive definite (all entries are zero)");
     }
-    let eig = i.symmetric_eigen().eigenvalues;
-    let (e0, e1, e2) = (eig[0], eig[1], eig[2]);
-    if eig.min() <= 0.0 {
+    let unit = i / scale;
+    if (unit - unit.transpose()).abs().max() > 1e-9 {
+        return err(field, "must be symmetric (entry [r][c] must equal [c][r])");
+    }
+    let Some(eig) = nalgebra::SymmetricEigen::try_new(unit, f64::EPSILON, 1000) else {
+        return err(field, "its principal moments could not be computed");
+    };
+    let e = eig.eigenvalues * scale;
+    let (e0, e1, e2) = (e[0], e[1], e[2]);
+    if eig.eigenvalues.min() <= 0.0 {
         return err(field, format!("must be positive definite (principal moments {e0:.4e}, {e1:.4e}, {e2:.4e})"));
     }
     let tol = 1e-9 * scale;
@@ -146,7 +184,7 @@ fn joint_kind(field: &str, kind: &Option<String>) -> Result<JointKind> {
     match kind.as_deref() {
         None | Some("revolute") => Ok(JointKind::Revolute),
         Some("prismatic") => Ok(JointKind::Prismatic),
-        Some(other) => err(field, format!("unknown joint type \"{other}\" (expected \"revolute\" or \"prismatic\")")),
+        Some(other) => err(field, format!("unknown joint type {other:?} (expected \"revolute\" or \"prismatic\")")),
     }
 }
 
@@ -155,45 +193,89 @@ fn general_pose(prefix: &str, origin: Option<[f64; 3]>, rpy: Option<[f64; 3]>, r
     let o = origin.unwrap_or([0.0; 3]);
     finite(&format!("{prefix}.origin"), &o)?;
     let rpy = match (rpy, rpy_deg) {
-        (Some(_), Some(_)) => return err(format!("{prefix}.rpy"), "give `rpy` (rad) or `rpy_deg`, not both"),
-        (Some(r), None) => r,
-        (None, Some(d)) => [d[0].to_radians(), d[1].to_radians(), d[2].to_radians()],
+        (Some(_), Some(_)) => {
+            return err(format!("{prefix}.rpy"), "conflicting units: `rpy_deg` is given too (give radians or degrees, not both)")
+        }
+        (Some(r), None) => {
+            finite(&format!("{prefix}.rpy"), &r)?;
+            r
+        }
+        (None, Some(d)) => {
+            finite(&format!("{prefix}.rpy_deg"), &d)?;
+            [d[0].to_radians(), d[1].to_radians(), d[2].to_radians()]
+        }
         (None, None) => [0.0; 3],
     };
-    finite(&format!("{prefix}.rpy"), &rpy)?;
     let r = Pose::rot_axis(&Vec3::z(), rpy[2])
         .then(&Pose::rot_axis(&Vec3::y(), rpy[1]))
         .then(&Pose::rot_axis(&Vec3::x(), rpy[0]));
     Ok(Pose { r: r.r, p: vec3(o) })
 }
 
-/// Which row-convention keys a section used, for the "neither convention" check.
-fn uses_dh(l: &LinkSection) -> bool {
-    l.a.is_some() || l.alpha.is_some() || l.alpha_deg.is_some() || l.d.is_some() || l.theta.is_some() || l.theta_deg.is_some()
+/// The keys of a placement row that a file gave, by convention: D-H (`mdh` and `dh`) and
+/// general. A row must use only its model's convention's keys.
+struct RowKeys {
+    dh: Vec<&'static str>,
+    general: Vec<&'static str>,
 }
 
-fn uses_general(l: &LinkSection) -> bool {
-    l.origin.is_some() || l.rpy.is_some() || l.rpy_deg.is_some() || l.axis.is_some()
+impl RowKeys {
+    fn of_link(l: &LinkSection) -> Self {
+        RowKeys::new(
+            [("a", l.a.is_some()), ("alpha", l.alpha.is_some()), ("alpha_deg", l.alpha_deg.is_some()), ("d", l.d.is_some())],
+            [("theta", l.theta.is_some()), ("theta_deg", l.theta_deg.is_some())],
+            [("origin", l.origin.is_some()), ("rpy", l.rpy.is_some()), ("rpy_deg", l.rpy_deg.is_some()), ("axis", l.axis.is_some())],
+        )
+    }
+
+    fn of_tool(t: &ToolSection) -> Self {
+        RowKeys::new(
+            [("a", t.a.is_some()), ("alpha", t.alpha.is_some()), ("alpha_deg", t.alpha_deg.is_some()), ("d", t.d.is_some())],
+            [("theta", t.theta.is_some()), ("theta_deg", t.theta_deg.is_some())],
+            [("origin", t.origin.is_some()), ("rpy", t.rpy.is_some()), ("rpy_deg", t.rpy_deg.is_some()), ("axis", false)],
+        )
+    }
+
+    fn new(dh: [(&'static str, bool); 4], theta: [(&'static str, bool); 2], general: [(&'static str, bool); 4]) -> Self {
+        let given = |keys: &[(&'static str, bool)]| keys.iter().filter(|(_, g)| *g).map(|(k, _)| *k).collect::<Vec<_>>();
+        RowKeys { dh: [given(&dh), given(&theta)].concat(), general: given(&general) }
+    }
+
+    /// An error naming the first key of the wrong convention, if there is one.
+    fn check(&self, prefix: &str, convention: &str) -> Result<()> {
+        let (wrong, belong) = match convention {
+            "general" => (&self.dh, "D-H conventions \"mdh\" and \"dh\""),
+            _ => (&self.general, "convention \"general\""),
+        };
+        let Some(key) = wrong.first() else { return Ok(()) };
+        let mixed = if convention == "general" { !self.general.is_empty() } else { !self.dh.is_empty() };
+        let what = if mixed { "this row mixes the two conventions; " } else { "" };
+        err(
+            format!("{prefix}.{key}"),
+            format!("{what}the key belongs to the {belong}, but the model's convention is \"{convention}\" (set `convention` in [model] or use its keys)"),
+        )
+    }
+}
+
+/// A D-H row `(a, alpha, d, theta)`, angles in radians.
+fn dh_row(prefix: &str, a: Option<f64>, alpha: (Option<f64>, Option<f64>), d: Option<f64>, theta: (Option<f64>, Option<f64>)) -> Result<[f64; 4]> {
+    let a = a.unwrap_or(0.0);
+    let d = d.unwrap_or(0.0);
+    finite(&format!("{prefix}.a"), &[a])?;
+    finite(&format!("{prefix}.d"), &[d])?;
+    let alpha = angle(prefix, "alpha", alpha.0, alpha.1)?;
+    let theta = angle(prefix, "theta", theta.0, theta.1)?;
+    Ok([a, alpha, d, theta])
 }
 
 fn build_joint(convention: &str, i: usize, l: &LinkSection) -> Result<Joint> {
     let prefix = format!("link[{i}]");
     let name = l.name.clone().unwrap_or_else(|| format!("joint{i}"));
     let kind = joint_kind(&format!("{prefix}.joint"), &l.joint)?;
+    RowKeys::of_link(l).check(&prefix, convention)?;
     match convention {
         "mdh" | "dh" => {
-            if uses_general(l) {
-                return err(
-                    format!("{prefix}.origin"),
-                    format!("`origin`/`rpy`/`axis` belong to convention \"general\", this model is \"{convention}\""),
-                );
-            }
-            let a = l.a.unwrap_or(0.0);
-            let d = l.d.unwrap_or(0.0);
-            finite(&format!("{prefix}.a"), &[a])?;
-            finite(&format!("{prefix}.d"), &[d])?;
-            let alpha = angle(&prefix, "alpha", l.alpha, l.alpha_deg)?;
-            let theta = angle(&prefix, "theta", l.theta, l.theta_deg)?;
+            let [a, alpha, d, theta] = dh_row(&prefix, l.a, (l.alpha, l.alpha_deg), l.d, (l.theta, l.theta_deg))?;
             Ok(if convention == "mdh" {
                 Joint::mdh(&name, kind, a, alpha, d, theta)
             } else {
@@ -201,58 +283,75 @@ fn build_joint(convention: &str, i: usize, l: &LinkSection) -> Result<Joint> {
             })
         }
         _ => {
-            if uses_dh(l) {
-                return err(
-                    format!("{prefix}.a"),
-                    "D-H keys (a, alpha, d, theta) belong to convention \"mdh\" or \"dh\", this model is \"general\"",
-                );
-            }
             let pre = general_pose(&prefix, l.origin, l.rpy, l.rpy_deg)?;
             let axis = vec3(l.axis.unwrap_or([0.0, 0.0, 1.0]));
             finite(&format!("{prefix}.axis"), axis.as_slice())?;
+            // normalise by the largest component first: |axis| itself may overflow
+            let axis = axis / axis.amax().max(f64::MIN_POSITIVE);
             if axis.norm() < 1e-12 {
-                return err(format!("{prefix}.axis"), "must not be zero");
+                return err(format!("{prefix}.axis"), "must not be the zero vector");
             }
             Ok(Joint::general(&name, kind, pre, axis, 0.0, Pose::identity()))
         }
     }
 }
 
-fn build_cylinder(field: &str, c: &CylinderSection, warnings: &mut Vec<String>) -> Result<Cylinder> {
+fn build_cylinder(field: &str, c: &CylinderSection, warnings: &mut Warnings) -> Result<Cylinder> {
     finite(&format!("{field}.from"), &c.from)?;
     finite(&format!("{field}.to"), &c.to)?;
     let (from, to) = (vec3(c.from), vec3(c.to));
     let length = (to - from).norm();
     if length <= 1e-9 {
-        return err(format!("{field}.to"), "the cylinder has zero length (`to` equals `from`)");
+        return err(format!("{field}.to"), "equals `from`: the cylinder has zero length");
     }
     let diameter = positive(&format!("{field}.diameter"), c.diameter)?;
     let cd = match &c.cd {
         None => DragCoefficient::Fixed(Cylinder::DEFAULT_CD),
         Some(CdSpec::Value(v)) => {
             let v = non_negative(&format!("{field}.cd"), *v)?;
-            if v > 3.0 {
-                warnings.push(format!("{field}.cd = {v} is outside the usual range 0..3 for a cylinder"));
+            if v > 3.0 || (v > 0.0 && v < 0.2) {
+                warn(warnings, format!("{field}.cd"), format!("{v} is outside the range 0.2..3 of a cylinder's drag coefficient"));
             }
             DragCoefficient::Fixed(v)
         }
         Some(CdSpec::Rule(s)) if s == "dnv" => DragCoefficient::Dnv,
         Some(CdSpec::Rule(s)) => {
-            return err(format!("{field}.cd"), format!("expected a number or \"dnv\", got \"{s}\""));
+            return err(format!("{field}.cd"), format!("expected a number or \"dnv\", got {s:?}"));
         }
     };
     let ca = non_negative(&format!("{field}.ca"), c.ca.unwrap_or(Cylinder::DEFAULT_CA))?;
     if ca > 2.0 {
-        warnings.push(format!("{field}.ca = {ca} is outside the usual range 0..2 for a cylinder"));
+        warn(warnings, format!("{field}.ca"), format!("{ca} is outside the range 0..2 of a cylinder's added-mass coefficient (potential flow: 1)"));
     }
     let cf = non_negative(&format!("{field}.cf"), c.cf.unwrap_or(0.0))?;
     if cf > 0.1 {
-        warnings.push(format!("{field}.cf = {cf} is large for skin friction (typically < 0.01)"));
+        warn(warnings, format!("{field}.cf"), format!("{cf} is large for a skin-friction coefficient (typically below 0.01)"));
     }
     Ok(Cylinder::new(from, to, diameter, cd, ca, cf))
 }
 
-fn build_link(i: usize, l: &LinkSection, warnings: &mut Vec<String>) -> Result<Link> {
+/// How far `p` lies outside the surface of the nearest cylinder, m.
+fn outside(p: &Vec3, cylinders: &[Cylinder]) -> f64 {
+    cylinders
+        .iter()
+        .map(|c| {
+            // nearest point of the axis segment from + s (to - from), s in [0, 1]
+            let axis = c.to - c.from;
+            let s = ((p - c.from).dot(&axis) / axis.norm_squared()).clamp(0.0, 1.0);
+            ((p - c.from - s * axis).norm() - 0.5 * c.diameter).max(0.0)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The size of a link's wet geometry: the largest distance between two cylinder ends plus
+/// the largest diameter, m.
+fn extent(cylinders: &[Cylinder]) -> f64 {
+    let ends: Vec<Vec3> = cylinders.iter().flat_map(|c| [c.from, c.to]).collect();
+    let span = ends.iter().flat_map(|a| ends.iter().map(move |b| (a - b).norm())).fold(0.0, f64::max);
+    span + cylinders.iter().map(|c| c.diameter).fold(0.0, f64::max)
+}
+
+fn build_link(i: usize, l: &LinkSection, warnings: &mut Warnings) -> Result<Link> {
     let prefix = format!("link[{i}]");
     let name = l.name.clone().unwrap_or_else(|| format!("link{i}"));
     let mass = positive(&format!("{prefix}.mass"), l.mass)?;
@@ -275,37 +374,46 @@ fn build_link(i: usize, l: &LinkSection, warnings: &mut Vec<String>) -> Result<L
     } else if l.volume.is_some() && link.cylinders.is_empty() {
         link.cob = link.com;
     }
-    // the centre of mass (and buoyancy) should lie near the link's geometry
+    // the centre of mass, and a centre of buoyancy given by hand, lie in or near the link's
+    // geometry: farther from its cylinders than half the link's size is a mistake (a sign,
+    // a unit, a frame)
     if !link.cylinders.is_empty() {
-        let reach = link
-            .cylinders
-            .iter()
-            .map(|c| c.from.norm().max(c.to.norm()) + c.diameter)
-            .fold(0.0, f64::max);
-        for (what, p) in [("com", link.com), ("cob", link.cob)] {
-            if p.norm() > 2.0 * reach + 0.05 {
-                warnings.push(format!(
-                    "{prefix}.{what} = [{:.3}, {:.3}, {:.3}] lies far outside the link's cylinders",
-                    p[0], p[1], p[2]
-                ));
+        let size = extent(&link.cylinders);
+        let given_cob = l.cob.map(|_| ("cob", link.cob));
+        for (what, p) in std::iter::once(("com", link.com)).chain(given_cob) {
+            let off = outside(&p, &link.cylinders);
+            if off > 0.5 * size {
+                warn(
+                    warnings,
+                    format!("{prefix}.{what}"),
+                    format!(
+                        "[{:.3}, {:.3}, {:.3}] m lies {off:.3} m outside the link's cylinders (the link is {size:.3} m across); check its frame and units",
+                        p[0], p[1], p[2]
+                    ),
+                );
             }
+        }
+    }
+    // a link much denser than any metal, or lighter than foam, has its mass or volume wrong
+    if link.volume > 0.0 {
+        let density = mass / link.volume;
+        if !(50.0..=25_000.0).contains(&density) {
+            let field = if l.volume.is_some() { "volume" } else { "mass" };
+            warn(
+                warnings,
+                format!("{prefix}.{field}"),
+                format!("mass {mass} kg in {:.4e} m³ is a density of {density:.4e} kg/m³, outside 50..25000; check the units", link.volume),
+            );
         }
     }
     Ok(link)
 }
 
 fn build_tool(convention: &str, t: &ToolSection) -> Result<Pose> {
+    RowKeys::of_tool(t).check("tool", convention)?;
     match convention {
         "mdh" | "dh" => {
-            if t.origin.is_some() || t.rpy.is_some() || t.rpy_deg.is_some() {
-                return err("tool.origin", format!("`origin`/`rpy` belong to convention \"general\", this model is \"{convention}\""));
-            }
-            let a = t.a.unwrap_or(0.0);
-            let d = t.d.unwrap_or(0.0);
-            finite("tool.a", &[a])?;
-            finite("tool.d", &[d])?;
-            let alpha = angle("tool", "alpha", t.alpha, t.alpha_deg)?;
-            let theta = angle("tool", "theta", t.theta, t.theta_deg)?;
+            let [a, alpha, d, theta] = dh_row("tool", t.a, (t.alpha, t.alpha_deg), t.d, (t.theta, t.theta_deg))?;
             let j = if convention == "mdh" {
                 Joint::mdh("tool", JointKind::Revolute, a, alpha, d, theta)
             } else {
@@ -313,12 +421,7 @@ fn build_tool(convention: &str, t: &ToolSection) -> Result<Pose> {
             };
             Ok(j.placement(0.0))
         }
-        _ => {
-            if t.a.is_some() || t.alpha.is_some() || t.alpha_deg.is_some() || t.d.is_some() || t.theta.is_some() || t.theta_deg.is_some() {
-                return err("tool.a", "D-H keys belong to convention \"mdh\" or \"dh\", this model is \"general\"");
-            }
-            general_pose("tool", t.origin, t.rpy, t.rpy_deg)
-        }
+        _ => general_pose("tool", t.origin, t.rpy, t.rpy_deg),
     }
 }
 
@@ -338,31 +441,56 @@ fn build_payload(p: &PayloadSection) -> Result<Payload> {
 
 /// Build a fluid from its section.
 pub fn build_fluid(f: &FluidSection) -> Result<Fluid> {
+    fluid(f, &mut vec![])
+}
+
+fn fluid(f: &FluidSection, warnings: &mut Warnings) -> Result<Fluid> {
     let base = match f.preset.as_deref() {
         None => None,
         Some("seawater") => Some(Fluid::seawater()),
         Some("freshwater") => Some(Fluid::freshwater()),
-        Some(other) => return err("fluid.preset", format!("unknown preset \"{other}\" (expected \"seawater\" or \"freshwater\")")),
+        Some(other) => return err("fluid.preset", format!("unknown preset {other:?} (expected \"seawater\" or \"freshwater\")")),
     };
     let density = match (f.density, base) {
         (Some(d), _) => d,
         (None, Some(b)) => b.density,
-        (None, None) => return err("fluid.density", "missing (give `density` or a `preset`)"),
+        (None, None) => return err("fluid.density", "required, but missing (give `density` or a `preset`)"),
     };
     let density = positive("fluid.density", density)?;
+    if !(500.0..=2000.0).contains(&density) {
+        warn(warnings, "fluid.density", format!("{density} kg/m³ is not a liquid's density (sea water: 1025); check the units"));
+    }
     let nu = positive(
         "fluid.kinematic_viscosity",
         f.kinematic_viscosity.or(base.map(|b| b.kinematic_viscosity)).unwrap_or(Fluid::seawater().kinematic_viscosity),
     )?;
+    if !(1e-7..=1e-3).contains(&nu) {
+        warn(warnings, "fluid.kinematic_viscosity", format!("{nu:e} m²/s is outside 1e-7..1e-3 (water: about 1e-6); check the units"));
+    }
     let current = f.current.unwrap_or([0.0; 3]);
     finite("fluid.current", &current)?;
     Ok(Fluid { density, kinematic_viscosity: nu, current: vec3(current) })
 }
 
-fn build(s: &FileSchema, _text: &str) -> Result<Model> {
+/// Check that what the model derived (spatial inertias, weights, placements) stayed finite:
+/// finite inputs can still overflow (a mass of 1e300 kg at 1e10 m).
+fn derived_finite(model: &Model) -> Result<()> {
+    for (k, (b, j)) in model.bodies.iter().zip(&model.joints).enumerate() {
+        let numbers = b.inertia.iter().chain(b.net.1.iter()).chain([&b.net.0]).chain(j.pre.p.iter()).chain(j.post.p.iter());
+        if numbers.copied().any(|x| !x.is_finite()) {
+            return err(format!("link[{}]", k + 1), "its values are too large: the link's spatial inertia or placement overflows");
+        }
+    }
+    if model.tool.p.iter().chain(model.tool.r.iter()).any(|x| !x.is_finite()) {
+        return err("tool", "its values are too large: the tool placement overflows");
+    }
+    Ok(())
+}
+
+fn build(s: &FileSchema, warnings: &mut Warnings) -> Result<Model> {
     let convention = s.model.convention.as_deref().unwrap_or("mdh");
     if !matches!(convention, "mdh" | "dh" | "general") {
-        return err("model.convention", format!("unknown convention \"{convention}\" (expected \"mdh\", \"dh\" or \"general\")"));
+        return err("model.convention", format!("unknown convention {convention:?} (expected \"mdh\", \"dh\" or \"general\")"));
     }
     if s.link.is_empty() {
         return err("link", "the model has no links (add at least one [[link]] table)");
@@ -378,22 +506,25 @@ fn build(s: &FileSchema, _text: &str) -> Result<Model> {
             vec3(*v)
         }
     };
-    let mut warnings = vec![];
     let mut joints = vec![];
     let mut links = vec![];
     for (k, l) in s.link.iter().enumerate() {
+        if let Some(name) = &l.name {
+            if let Some(first) = s.link[..k].iter().position(|o| o.name.as_ref() == Some(name)) {
+                return err(format!("link[{}].name", k + 1), format!("{name:?} is already the name of link[{}]", first + 1));
+            }
+        }
         joints.push(build_joint(convention, k + 1, l)?);
-        links.push(build_link(k + 1, l, &mut warnings)?);
+        links.push(build_link(k + 1, l, warnings)?);
     }
     let tool = match &s.tool {
         Some(t) => build_tool(convention, t)?,
         None => Pose::identity(),
     };
     let payload = s.payload.as_ref().map(build_payload).transpose()?;
-    let fluid = s.fluid.as_ref().map(build_fluid).transpose()?;
-    let name = s.model.name.clone();
-    let mut model = Model::new(&name, joints, links, tool, payload, gravity, fluid)?;
-    model.warnings = warnings;
+    let fluid = s.fluid.as_ref().map(|f| fluid(f, warnings)).transpose()?;
+    let model = Model::new(&s.model.name, joints, links, tool, payload, gravity, fluid)?;
+    derived_finite(&model)?;
     Ok(model)
 }
 
