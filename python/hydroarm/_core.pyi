@@ -24,6 +24,11 @@ class ModelError(ValueError):
     """A model file or model that cannot be used: the message names the file, the line, the
     field and the fault."""
 
+class ModelWarning(UserWarning):
+    """A suspicious but usable value in a model file (a centre of mass far outside its link,
+    a coefficient out of its physical range, a density in the wrong units), issued once per
+    load as ``FILE:LINE: FIELD: what``; :attr:`Arm.warnings` keeps the same lines."""
+
 class SimulationError(RuntimeError):
     """A simulation that could not go on (for example a state that stopped being finite):
     the message names the time and the joint."""
@@ -153,10 +158,11 @@ class Arm:
 
 def load(model: str) -> Arm:
     """Load a built-in model by name (``"lin2010"``) or a ``.toml`` model file by path.
-    Raises :class:`ModelError` naming the file, line, field and fault."""
+    Raises :class:`ModelError` naming the file, line, field and fault; issues a
+    :class:`ModelWarning` (``warnings.warn``) for each suspicious value."""
 
 def loads(text: str, name: str = "<string>") -> Arm:
-    """Load a model from TOML text; ``name`` labels it in error messages."""
+    """Load a model from TOML text; ``name`` labels it in error messages and warnings."""
 
 def builtin_models() -> list[str]:
     """Names of the built-in models."""

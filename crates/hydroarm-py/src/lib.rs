@@ -11,7 +11,7 @@ use hydroarm::spatial::{Pose, Vec3, Vec6};
 use hydroarm::{Data, Error, Model};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::create_exception;
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyRuntimeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -19,6 +19,7 @@ use args::{state_args, Rows};
 
 create_exception!(hydroarm, ModelError, PyValueError, "A model file or model that cannot be used.");
 create_exception!(hydroarm, SimulationError, PyRuntimeError, "A simulation that could not go on.");
+create_exception!(hydroarm, ModelWarning, PyUserWarning, "A suspicious but usable value in a model file (`FILE:LINE: FIELD: what`).");
 
 /// Map an engine error to the Python exception a user expects.
 pub(crate) fn to_py(e: Error) -> PyErr {
@@ -517,19 +518,31 @@ impl Arm {
     }
 }
 
+/// Issue a model's load warnings as `hydroarm.ModelWarning`s, once per load, pointing at
+/// the caller's line.
+fn warn_model(py: Python<'_>, m: &Model) -> PyResult<()> {
+    for w in &m.warnings {
+        let message = std::ffi::CString::new(w.replace('\0', "\\0"))?;
+        PyErr::warn(py, &py.get_type::<ModelWarning>(), &message, 1)?;
+    }
+    Ok(())
+}
+
 /// Load a model: a built-in name (`"lin2010"`) or a path to a `.toml` model file.
 #[pyfunction]
-fn load(model: &str) -> PyResult<Arm> {
+fn load(py: Python<'_>, model: &str) -> PyResult<Arm> {
     let (text, file) = hydroarm::io::read_source(model).map_err(to_py)?;
     let m = hydroarm::io::load_str(&text, &file).map_err(to_py)?;
+    warn_model(py, &m)?;
     Ok(Arm { model: Arc::new(m), source: Some(text), file })
 }
 
 /// Load a model from TOML text; `name` labels it in error messages.
 #[pyfunction]
 #[pyo3(signature = (text, name = "<string>"))]
-fn loads(text: &str, name: &str) -> PyResult<Arm> {
+fn loads(py: Python<'_>, text: &str, name: &str) -> PyResult<Arm> {
     let m = hydroarm::io::load_str(text, name).map_err(to_py)?;
+    warn_model(py, &m)?;
     Ok(Arm { model: Arc::new(m), source: Some(text.to_string()), file: name.to_string() })
 }
 
@@ -556,6 +569,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Fluid>()?;
     m.add("ModelError", py.get_type::<ModelError>())?;
     m.add("SimulationError", py.get_type::<SimulationError>())?;
+    m.add("ModelWarning", py.get_type::<ModelWarning>())?;
     m.add("TERM_NAMES", TERM_NAMES.to_vec())?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(loads, m)?)?;
