@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import warnings
 
 COMMANDS = {
     "info": "print a model's joints, masses, volumes, weight and buoyancy",
@@ -38,6 +39,11 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    # a model file's warning already says FILE:LINE: FIELD: what; no Python source location
+    print(f"hydroarm: warning: {message}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     from . import ModelError, SimulationError
 
@@ -48,7 +54,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hydroarm: the '{args.command}' command is not available in this build", file=sys.stderr)
         return 2
     try:
-        return int(module.run(args) or 0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")
+            warnings.showwarning = _show_warning
+            return int(module.run(args) or 0)
     except (ModelError, UsageError) as e:
         print(f"hydroarm: error: {e}", file=sys.stderr)
         return 2

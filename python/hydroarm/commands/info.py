@@ -1,0 +1,162 @@
+"""``hydroarm info MODEL``: a readable report of a model.
+
+The joints with their rows as the model file gives them (D-H ``a, alpha, d, theta`` or the
+general ``origin, rpy, axis``), each link's mass, volume, weight, buoyancy and net load
+(weight minus buoyancy, N, positive downward along gravity), its added mass against its
+rigid mass, then the tool frame, the payload and the totals. Numbers come from the core
+(``Arm.links()``, ``Arm.payload()``, ``Arm.tool``); the rows are read from the model file's
+text for display only. Nothing is written but stdout; warnings about the model go to stderr.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import tomllib
+
+import numpy as np
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("model", metavar="MODEL", help="a built-in model name (e.g. lin2010) or a path to a .toml model file")
+
+
+def _num(x: float, digits: int = 4) -> str:
+    """A number in at most ``digits`` significant digits, without a trailing '-0'."""
+    if x == 0 or abs(x) < 1e-15:
+        return "0"
+    return f"{x:.{digits}g}"
+
+
+def _vec(v) -> str:
+    return "[" + ", ".join(_num(float(x)) for x in v) + "]"
+
+
+def _table(header: list[str], rows: list[list[str]], right: set[int] | None = None) -> str:
+    """A plain text table; columns in ``right`` are right-aligned (numbers)."""
+    right = set(range(1, len(header))) if right is None else right
+    widths = [max(len(r[c]) for r in [header, *rows]) for c in range(len(header))]
+
+    def line(cells):
+        return "  ".join(cell.rjust(w) if c in right else cell.ljust(w) for c, (cell, w) in enumerate(zip(cells, widths))).rstrip()
+
+    return "\n".join([line(header), "  ".join("-" * w for w in widths), *(line(r) for r in rows)])
+
+
+def _angle_deg(table: dict, key: str) -> float:
+    """An angle of a row in degrees, from ``key`` (rad) or ``key_deg``."""
+    if f"{key}_deg" in table:
+        return float(table[f"{key}_deg"])
+    return math.degrees(float(table.get(key, 0.0)))
+
+
+def _rows(arm, source: dict) -> str:
+    """The joints with their placement rows, as the file gives them."""
+    convention = source.get("model", {}).get("convention", "mdh")
+    links = source.get("link", [])
+    types = arm.joint_types
+    if convention == "general":
+        header = ["#", "joint", "type", "origin (m)", "rpy (deg)", "axis"]
+        rows = []
+        for i, (name, kind, row) in enumerate(zip(arm.joint_names, types, links), start=1):
+            rpy = row["rpy_deg"] if "rpy_deg" in row else [math.degrees(x) for x in row.get("rpy", [0.0, 0.0, 0.0])]
+            rows.append([str(i), name, kind, _vec(row.get("origin", [0.0] * 3)), _vec(rpy), _vec(row.get("axis", [0.0, 0.0, 1.0]))])
+        return _table(header, rows, right=set())
+    sub = "i-1" if convention == "mdh" else "i"
+    header = ["#", "joint", "type", f"a_{sub} (m)", f"alpha_{sub} (deg)", "d_i (m)", "theta_i (deg)", "variable"]
+    rows = []
+    for i, (name, kind, row) in enumerate(zip(arm.joint_names, types, links), start=1):
+        variable = "theta_i + q" if kind == "revolute" else "d_i + q"
+        rows.append(
+            [str(i), name, kind, _num(float(row.get("a", 0.0))), _num(_angle_deg(row, "alpha")), _num(float(row.get("d", 0.0))),
+             _num(_angle_deg(row, "theta")), variable]
+        )
+    return _table(header, rows, right={3, 4, 5, 6})
+
+
+def _added_ratios(link: dict) -> tuple[float, float]:
+    """Largest added-to-rigid ratios of a link: translational (largest eigenvalue of the
+    linear block of M_A over the mass) and rotational (largest generalised eigenvalue of the
+    angular blocks, both about the link origin)."""
+    added = np.asarray(link["added_mass"])
+    rigid = np.asarray(link["rigid_inertia"])
+    linear = float(np.linalg.eigvalsh(added[3:, 3:]).max()) / link["mass"]
+    angular = float(np.linalg.eigvals(np.linalg.solve(rigid[:3, :3], added[:3, :3])).real.max())
+    return linear, angular
+
+
+def report(arm) -> str:
+    """The text of ``hydroarm info`` for ``arm``."""
+    source = tomllib.loads(arm.source) if arm.source else {}
+    g = float(np.linalg.norm(arm.gravity_vector))
+    rho = arm.fluid.density if arm.fluid is not None else 0.0
+    convention = source.get("model", {}).get("convention", "mdh")
+    out = [f"model {arm.name!r} ({arm.file}): {arm.dof} joints, convention {convention!r}"]
+    out.append(f"gravity {_vec(arm.gravity_vector)} m/s², base frame (|g| = {_num(g)})")
+    if arm.fluid is None:
+        out.append("fluid: none (dry: no buoyancy, added mass or drag)")
+    else:
+        f = arm.fluid
+        out.append(
+            f"fluid: density {_num(f.density)} kg/m³, kinematic viscosity {_num(f.kinematic_viscosity)} m²/s, "
+            f"current {_vec(f.current)} m/s (base frame)"
+        )
+
+    out += ["", "Joints", _rows(arm, source)]
+
+    links = arm.links()
+    header = ["#", "link", "mass (kg)", "com (m)", "volume (m³)", "cob (m)", "weight (N)", "buoyancy (N)", "net (N)",
+              "M_A/m", "M_A/I"]
+    rows, totals = [], np.zeros(4)
+    for i, link in enumerate(links, start=1):
+        weight, buoyancy = link["mass"] * g, rho * link["volume"] * g
+        linear, angular = _added_ratios(link)
+        totals += [link["mass"], link["volume"], weight, buoyancy]
+        rows.append([str(i), link["name"], _num(link["mass"]), _vec(link["com"]), _num(link["volume"]), _vec(link["cob"]),
+                     _num(weight), _num(buoyancy), _num(weight - buoyancy), _num(linear, 3), _num(angular, 3)])
+    rows.append(["", "links", _num(totals[0]), "", _num(totals[1]), "", _num(totals[2]), _num(totals[3]),
+                 _num(totals[2] - totals[3]), "", ""])
+    payload = arm.payload()
+    if payload is not None:
+        pw, pb = payload["mass"] * g, rho * payload["volume"] * g
+        rows.append(["", "payload", _num(payload["mass"]), _vec(payload["com"]), _num(payload["volume"]), _vec(payload["cob"]),
+                     _num(pw), _num(pb), _num(pw - pb), "", ""])
+        rows.append(["", "total", _num(totals[0] + payload["mass"]), "", _num(totals[1] + payload["volume"]), "",
+                     _num(totals[2] + pw), _num(totals[3] + pb), _num(totals[2] + pw - totals[3] - pb), "", ""])
+    out += ["", "Links (com, cob in the link frame; net = weight - buoyancy, along gravity)",
+            _table(header, rows, right={2, 4, 6, 7, 8, 9, 10})]
+    out.append("M_A/m: largest translational added mass over the link's mass; M_A/I: largest rotational "
+               "added inertia over the link's, about its origin")
+
+    tool = np.asarray(arm.tool)
+    out += ["", f"Tool frame (in the frame of link {arm.dof}, {arm.joint_names[-1]!r})"]
+    row = source.get("tool")
+    if row is not None and convention != "general":
+        out.append(f"  row: a {_num(float(row.get('a', 0.0)))} m, alpha {_num(_angle_deg(row, 'alpha'))} deg, "
+                   f"d {_num(float(row.get('d', 0.0)))} m, theta {_num(_angle_deg(row, 'theta'))} deg")
+    out.append(f"  origin {_vec(tool[:3, 3])} m")
+    for r in range(3):
+        out.append(("  rotation " if r == 0 else "           ") + _vec(tool[r, :3]))
+
+    out += ["", "Payload (at the tool frame)"]
+    if payload is None:
+        out.append("  none")
+    else:
+        out.append(f"  mass {_num(payload['mass'])} kg, com {_vec(payload['com'])} m, volume {_num(payload['volume'])} m³, "
+                   f"cob {_vec(payload['cob'])} m (tool frame)")
+        inertia = np.asarray(payload["inertia"])
+        if np.any(inertia):
+            out.append(f"  inertia about its com, tool axes: rows {', '.join(_vec(r) for r in inertia)} kg m²")
+        else:
+            out.append("  a point mass (no inertia about its com)")
+    if arm.warnings:
+        out += ["", f"{len(arm.warnings)} warning(s) about this model, listed on stderr"]
+    return "\n".join(out)
+
+
+def run(args) -> int:
+    import hydroarm as ha
+
+    arm = ha.load(args.model)
+    print(report(arm), file=sys.stdout)
+    return 0
