@@ -525,6 +525,9 @@ fn build(s: &FileSchema, warnings: &mut Warnings) -> Result<Model> {
     let fluid = s.fluid.as_ref().map(|f| fluid(f, warnings)).transpose()?;
     let model = Model::new(&s.model.name, joints, links, tool, payload, gravity, fluid)?;
     derived_finite(&model)?;
+    if let Some(sim) = &s.simulation {
+        sim.check_in_model_file(&model)?;
+    }
     Ok(model)
 }
 

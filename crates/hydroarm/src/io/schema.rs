@@ -17,6 +17,8 @@ pub struct FileSchema {
     pub tool: Option<ToolSection>,
     /// `[payload]`
     pub payload: Option<PayloadSection>,
+    /// `[simulation]`: the defaults of `hydroarm simulate` (checked by `sim::SimulationSpec`).
+    pub simulation: Option<crate::sim::SimulationSpec>,
 }
 
 /// `gravity = 9.81` (along -z of the base) or `gravity = [gx, gy, gz]` (base frame).

@@ -18,7 +18,8 @@
 //! let reference = Reference::sine(&[0.5, 0.3, 0.5], &[0.25, 0.25, 0.5], &[0.0; 3], &[0.0, 0.5, 0.0]);
 //! let controller = Controller {
 //!     law: Law::PdFeedforward, model: ModelChoice::Wet,
-//!     kp: vec![100.0; 3], kd: vec![10.0; 3], ki: vec![0.0; 3], period: 1e-3,
+//!     // per joint: the wrist's inertia (4e-4 kg m²) is a thousandth of the shoulder's
+//!     kp: vec![40.0, 4.0, 0.4], kd: vec![2.5, 0.25, 0.025], ki: vec![0.0; 3], period: 1e-3,
 //! };
 //! let sim = Simulation::new(reference, controller, 3, 1.0, 1e-3);
 //! let run = simulate(&arm, &sim, None).unwrap();

@@ -323,3 +323,17 @@ fn build_reference(r: &ReferenceSpec, n: usize) -> Result<Reference> {
         ReferenceSpec::Waypoints { t, q } => Reference::waypoints(t, q, n),
     }
 }
+
+impl SimulationSpec {
+    /// Check the `[simulation]` table of a model file against the arm it belongs to; errors
+    /// are model errors naming `simulation.<field>` (the loader adds the file and line).
+    pub fn check_in_model_file(&self, model: &Model) -> Result<()> {
+        self.build(model).map(|_| ()).map_err(|e| match e {
+            Error::Value { arg, message } => Error::model(format!("simulation.{arg}"), message),
+            Error::Shape { arg, expected, got } => {
+                Error::model(format!("simulation.{arg}"), format!("expected {expected}, got {got}"))
+            }
+            other => other,
+        })
+    }
+}

@@ -296,3 +296,19 @@ fn spec_defaults_and_errors() {
 }
 
 use spec::PerJoint as PerJointAlias;
+
+#[test]
+fn the_model_files_simulation_table_is_checked_at_load() {
+    let text = crate::io::BUILTIN.iter().find(|(n, _)| *n == "lin2010").unwrap().1;
+    assert!(crate::io::load_str(text, "lin2010.toml").is_ok());
+    let bad = text.replace("bandwidth = 5.0", "bandwidth = -5.0");
+    match crate::io::load_str(&bad, "lin2010.toml") {
+        Err(Error::Model { field, line: Some(line), .. }) => {
+            assert_eq!(field, "simulation.controller.bandwidth");
+            assert!(bad.lines().nth(line - 1).unwrap().contains("bandwidth"), "line {line}");
+        }
+        other => panic!("expected a model error, got {other:?}"),
+    }
+    let bad = text.replace("amplitude = [0.8, 0.5, 0.8]", "amplitude = [0.8, 0.5]");
+    assert!(matches!(crate::io::load_str(&bad, "x"), Err(Error::Model { field, .. }) if field == "simulation.reference.amplitude"));
+}
