@@ -64,14 +64,20 @@ pub fn load_builtin(name: &str) -> Result<Model> {
 pub fn load_str(text: &str, file: &str) -> Result<Model> {
     let schema: FileSchema = toml::from_str(text).map_err(|e| locate::toml_error(text, file, &e))?;
     let mut warnings = vec![];
-    let mut model = build(&schema, &mut warnings).map_err(|e| match e {
-        Error::Model { field, message, .. } => Error::Model {
+    let mut model = build(&schema, &mut warnings).map_err(|e| {
+        // whatever part of the build refused the file, the error is the file's
+        let (field, message) = match e {
+            Error::Model { field, message, .. } => (field, message),
+            Error::Value { arg, message } => (arg, message),
+            Error::Shape { arg, expected, got } => (arg, format!("expected shape {expected}, got {got}")),
+            Error::Simulation { message, .. } => (String::new(), message),
+        };
+        Error::Model {
             file: file.into(),
             line: locate::field_line(text, &field),
             field: locate::one_line(&field),
             message: locate::one_line(&message),
-        },
-        other => other,
+        }
     })?;
     model.warnings = warnings
         .into_iter()
