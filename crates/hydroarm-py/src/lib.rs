@@ -2,6 +2,7 @@
 //! work spread over rayon for batches. No numerics here: every number comes from the core.
 
 mod args;
+mod sim;
 
 use std::sync::Arc;
 
@@ -575,5 +576,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(loads, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_models, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_source, m)?)?;
+    sim::register(m)?;
     Ok(())
 }

@@ -149,6 +149,14 @@ def report(arm) -> str:
             out.append(f"  inertia about its com, tool axes: rows {', '.join(_vec(r) for r in inertia)} kg m²")
         else:
             out.append("  a point mass (no inertia about its com)")
+    sim = source.get("simulation")
+    if sim is not None:
+        reference = sim.get("reference", {}).get("kind", "none")
+        controller = sim.get("controller", {})
+        out += ["", "Simulation defaults (hydroarm simulate)"]
+        out.append(f"  duration {_num(sim.get('duration', 10.0))} s, dt {_num(sim.get('dt', 1e-3))} s, "
+                   f"integrator {sim.get('integrator', 'rk4')!r}, reference {reference!r}, controller "
+                   f"{controller.get('kind', 'pd_feedforward')!r} with the {controller.get('model', 'wet')!r} model")
     if arm.warnings:
         out += ["", f"{len(arm.warnings)} warning(s) about this model, listed on stderr"]
     return "\n".join(out)
