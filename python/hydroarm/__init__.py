@@ -23,6 +23,8 @@ from ._core import (
     loads,
 )
 
+from .simulation import simulate
+
 __version__ = "0.1.0"
 
 #: Sea water at 15 °C (1025 kg/m³, 1.19e-6 m²/s).

@@ -250,6 +250,8 @@ pub struct Trajectory {
     pub q_ref: Vec<f64>,
     /// Reference velocities.
     pub qd_ref: Vec<f64>,
+    /// Reference accelerations.
+    pub qdd_ref: Vec<f64>,
     /// The breakdown of `tau`, one `(samples, n)` array per name in [`BREAKDOWN_NAMES`]
     /// (empty unless recorded).
     pub terms: Vec<Vec<f64>>,
@@ -337,6 +339,7 @@ pub fn simulate(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn F
         tau: Vec::with_capacity(samples * n),
         q_ref: Vec::with_capacity(samples * n),
         qd_ref: Vec::with_capacity(samples * n),
+        qdd_ref: Vec::with_capacity(samples * n),
         terms: if sim.record_terms { vec![Vec::with_capacity(samples * n); BREAKDOWN_NAMES.len()] } else { vec![] },
         steps: 0,
         rejected: 0,
@@ -381,7 +384,7 @@ pub fn simulate(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn F
                 message: format!("the torque of joint {} '{}' is not finite", i + 1, model.joints[i].name),
             });
         }
-        record(model, sim, &mut plant, &mut out, t, &y, &qr, &qdr)?;
+        record(model, sim, &mut plant, &mut out, t, &y, (&qr, &qdr, &qddr))?;
         if k + 1 >= samples {
             break;
         }
@@ -398,7 +401,7 @@ pub fn simulate(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn F
                     }
                     if j + 1 < last {
                         sim.reference.eval(tj, &mut qr, &mut qdr, &mut qddr);
-                        record(model, sim, &mut plant, &mut out, tj, &y, &qr, &qdr)?;
+                        record(model, sim, &mut plant, &mut out, tj, &y, (&qr, &qdr, &qddr))?;
                     }
                 }
             }
@@ -409,16 +412,15 @@ pub fn simulate(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn F
                 let mut pending: Vec<(f64, Vec<f64>)> = Vec::new();
                 let before = dp.accepted;
                 dp.advance(&mut plant, &mut y, t0, t1, &sample_times, |ts, ys| pending.push((ts, ys.to_vec())))
-                    .map_err(|tf| non_finite(model, tf, &[f64::NAN]).unwrap_or_else(|| unreachable!()))
-                    .or_else(|_| Err(diverged(model, t0, &y)))?;
+                    .map_err(|tf| diverged(model, tf, &y))?;
                 out.steps += dp.accepted - before;
                 out.rejected = dp.rejected;
-                for (ts, ys) in pending.iter().filter(|(ts, _)| *ts < t1) {
+                for (ts, ys) in &pending {
                     if let Some(e) = non_finite(model, *ts, ys) {
                         return Err(e);
                     }
                     sim.reference.eval(*ts, &mut qr, &mut qdr, &mut qddr);
-                    record(model, sim, &mut plant, &mut out, *ts, ys, &qr, &qdr)?;
+                    record(model, sim, &mut plant, &mut out, *ts, ys, (&qr, &qdr, &qddr))?;
                 }
                 if let Some(e) = non_finite(model, t1, &y) {
                     return Err(e);
@@ -445,7 +447,6 @@ fn diverged(model: &Model, t: f64, y: &[f64]) -> Error {
 }
 
 /// Append one sample: state, held torque, reference, and the plant's `q̈` and breakdown.
-#[allow(clippy::too_many_arguments)]
 fn record(
     model: &Model,
     sim: &Simulation,
@@ -453,8 +454,7 @@ fn record(
     out: &mut Trajectory,
     t: f64,
     y: &[f64],
-    qr: &[f64],
-    qdr: &[f64],
+    (qr, qdr, qddr): (&[f64], &[f64], &[f64]),
 ) -> Result<()> {
     let n = model.nv();
     let (q, qd) = y.split_at(n);
@@ -468,6 +468,7 @@ fn record(
     out.tau.extend_from_slice(&plant.u);
     out.q_ref.extend_from_slice(qr);
     out.qd_ref.extend_from_slice(qdr);
+    out.qdd_ref.extend_from_slice(qddr);
     if sim.record_terms {
         // τ = Σ_k τ^k(q, q̇, q̈) + G² J_m q̈ + τ_f(q̇)
         let parts = torque_terms(model, &mut plant.data, q, qd, qdd)?;

@@ -1,0 +1,121 @@
+//! `_core.simulate(arm, spec, progress=None)`: the rollout of `hydroarm::sim`, with the spec
+//! given as a dict shaped like the model file's `[simulation]` table.
+
+use hydroarm::sim::{simulate as run, SimulationSpec, Trajectory, BREAKDOWN_NAMES};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use serde::Deserialize;
+
+use crate::{to_py, Arm};
+
+/// A Python value (dict, list, tuple, array, number, string, bool) as a TOML value; `None`
+/// entries of a dict are left out (the default applies). `path` names it in errors.
+fn to_toml(path: &str, obj: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    if obj.hasattr("tolist")? && !obj.is_instance_of::<PyList>() {
+        return to_toml(path, &obj.call_method0("tolist")?);
+    }
+    if obj.is_instance_of::<PyBool>() {
+        return Ok(toml::Value::Boolean(obj.extract()?));
+    }
+    if obj.is_instance_of::<PyInt>() {
+        return Ok(match obj.extract::<i64>() {
+            Ok(i) => toml::Value::Integer(i),
+            Err(_) => toml::Value::Float(obj.extract()?),
+        });
+    }
+    if obj.is_instance_of::<PyFloat>() {
+        return Ok(toml::Value::Float(obj.extract()?));
+    }
+    if obj.is_instance_of::<PyString>() {
+        return Ok(toml::Value::String(obj.extract()?));
+    }
+    if let Ok(d) = obj.downcast::<PyDict>() {
+        let mut t = toml::Table::new();
+        for (k, v) in d.iter() {
+            let key: String = k.extract().map_err(|_| PyValueError::new_err(format!("{path}: keys must be strings")))?;
+            if v.is_none() {
+                continue;
+            }
+            let sub = if path.is_empty() { key.clone() } else { format!("{path}.{key}") };
+            t.insert(key, to_toml(&sub, &v)?);
+        }
+        return Ok(toml::Value::Table(t));
+    }
+    if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
+        let items: Vec<Bound<'_, PyAny>> = obj.try_iter()?.collect::<PyResult<_>>()?;
+        return Ok(toml::Value::Array(items.iter().map(|v| to_toml(path, v)).collect::<PyResult<_>>()?));
+    }
+    let type_name = obj.get_type().name()?.to_string();
+    Err(PyValueError::new_err(format!("{}: cannot use a value of type {type_name}", if path.is_empty() { "spec" } else { path })))
+}
+
+/// A flat `(N·n)` array as `(N, n)`.
+fn rows<'py>(py: Python<'py>, x: &[f64], n: usize) -> PyResult<Bound<'py, PyAny>> {
+    Ok(PyArray1::from_slice(py, x).reshape([x.len() / n.max(1), n])?.into_any())
+}
+
+fn trajectory_dict<'py>(py: Python<'py>, r: &Trajectory) -> PyResult<Bound<'py, PyDict>> {
+    let n = r.dof;
+    let d = PyDict::new(py);
+    d.set_item("t", PyArray1::from_slice(py, &r.t))?;
+    for (name, x) in [("q", &r.q), ("qd", &r.qd), ("qdd", &r.qdd), ("tau", &r.tau), ("q_ref", &r.q_ref), ("qd_ref", &r.qd_ref), ("qdd_ref", &r.qdd_ref)] {
+        d.set_item(name, rows(py, x, n)?)?;
+    }
+    let terms = PyDict::new(py);
+    for (name, x) in BREAKDOWN_NAMES.iter().zip(&r.terms) {
+        terms.set_item(*name, rows(py, x, n)?)?;
+    }
+    d.set_item("terms", terms)?;
+    d.set_item("steps", r.steps)?;
+    d.set_item("rejected", r.rejected)?;
+    Ok(d)
+}
+
+/// Run a controlled simulation of `arm` (the plant) as `spec` says — a dict shaped like the
+/// model file's `[simulation]` table (`docs/simulation.md`) — and return a dict of arrays:
+/// `t (N,)`, `q, qd, qdd, tau, q_ref, qd_ref, qdd_ref (N, n)`, `terms` (name → `(N, n)`),
+/// `steps`, `rejected`, `gains` (kp, kd, ki as used) and `period` (the controller's, s). `progress(fraction)` is called about a hundred times along the run (with
+/// the GIL); an exception it raises stops the run and propagates.
+#[pyfunction]
+#[pyo3(signature = (arm, spec, progress = None))]
+fn simulate<'py>(py: Python<'py>, arm: &Arm, spec: &Bound<'py, PyAny>, progress: Option<PyObject>) -> PyResult<Bound<'py, PyDict>> {
+    let value = to_toml("", spec)?;
+    let spec = SimulationSpec::deserialize(value).map_err(|e| PyValueError::new_err(format!("simulation spec: {}", e.message())))?;
+    let sim = spec.build(&arm.model).map_err(to_py)?;
+    let model = arm.model.clone();
+    let mut failure: Option<PyErr> = None;
+    let result = py.allow_threads(|| {
+        let mut report = |fraction: f64| -> bool {
+            let Some(cb) = progress.as_ref() else { return true };
+            Python::with_gil(|py| match cb.call1(py, (fraction,)) {
+                Ok(_) => true,
+                Err(e) => {
+                    failure = Some(e);
+                    false
+                }
+            })
+        };
+        run(&model, &sim, Some(&mut report))
+    });
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    let d = trajectory_dict(py, &result.map_err(to_py)?)?;
+    let c = &sim.controller;
+    let gains = PyDict::new(py);
+    gains.set_item("kp", PyArray1::from_slice(py, &c.kp))?;
+    gains.set_item("kd", PyArray1::from_slice(py, &c.kd))?;
+    gains.set_item("ki", PyArray1::from_slice(py, &c.ki))?;
+    d.set_item("gains", gains)?;
+    d.set_item("period", c.period)?;
+    Ok(d)
+}
+
+/// Add `simulate` and `BREAKDOWN_NAMES` to the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add("BREAKDOWN_NAMES", BREAKDOWN_NAMES.to_vec())?;
+    Ok(())
+}

@@ -1,0 +1,376 @@
+"""Controlled simulation: :func:`simulate` runs a reference, a controller and the arm as the
+plant entirely in the Rust core (no Python per step) and returns a :class:`SimulationResult`.
+
+A run is described by the same fields as the model file's ``[simulation]`` table
+(``docs/simulation.md``): pass them as keyword arguments, as a ``spec`` dict, or not at all
+(the model file's own table is used). Units are SI, angles radians, torques N m at the joint.
+
+    import hydroarm as ha
+    arm = ha.load("lin2010")
+    run = ha.simulate(arm)                                    # the model file's experiment
+    run = ha.simulate(arm, reference=ha.simulation.Sine([0.5, 0.3, 0.5], 0.25),
+                      controller=ha.simulation.PDFeedforward(model="dry"),
+                      duration=5.0, dt=1e-3)
+    run.tau, run.q - run.q_ref, run.terms["added_mass"]
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import os
+import tomllib
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from ._files import atomic_write
+
+#: Names of the torque breakdown: the arm's parts, then the drives' rotor inertia and friction.
+BREAKDOWN_NAMES: tuple[str, ...] = tuple(_core.BREAKDOWN_NAMES)
+
+PerJoint = float | Sequence[float]
+
+
+def _vec(x):
+    return None if x is None else (float(x) if np.isscalar(x) else [float(v) for v in np.ravel(x)])
+
+
+def _clean(d: dict) -> dict:
+    return {k: v for k, v in d.items() if v is not None}
+
+
+@dataclasses.dataclass
+class Sine:
+    """Per joint ``offset + amplitude sin(2π frequency t + phase)``; each field a number (all
+    joints) or one per joint. Amplitude and offset in rad, frequency in Hz, phase in rad."""
+
+    amplitude: PerJoint
+    frequency: PerJoint
+    phase: PerJoint | None = None
+    offset: PerJoint | None = None
+
+    def spec(self) -> dict:
+        return _clean({"kind": "sine", "amplitude": _vec(self.amplitude), "frequency": _vec(self.frequency),
+                       "phase": _vec(self.phase), "offset": _vec(self.offset)})
+
+
+@dataclasses.dataclass
+class Sines:
+    """Sums of sines: ``terms[i]`` is a list of ``(amplitude, frequency, phase)`` for joint ``i``."""
+
+    terms: Sequence[Sequence[tuple[float, float, float]]]
+    offset: PerJoint | None = None
+
+    def spec(self) -> dict:
+        terms = [[{"amplitude": float(a), "frequency": float(f), "phase": float(p)} for a, f, p in ts] for ts in self.terms]
+        return _clean({"kind": "sines", "terms": terms, "offset": _vec(self.offset)})
+
+
+@dataclasses.dataclass
+class Quintic:
+    """A quintic move from ``start`` to ``goal`` (rad) during ``[t_start, t_start + move_time]``
+    (s), at rest at both ends, held outside."""
+
+    start: PerJoint
+    goal: PerJoint
+    move_time: float
+    t_start: float = 0.0
+
+    def spec(self) -> dict:
+        return {"kind": "quintic", "start": _vec(self.start), "goal": _vec(self.goal),
+                "move_time": float(self.move_time), "t_start": float(self.t_start)}
+
+
+@dataclasses.dataclass
+class Waypoints:
+    """Joint positions ``q`` (K, n) at times ``t`` (K,), strictly increasing, through a
+    clamped cubic spline (C², at rest at the first and last waypoint, held outside)."""
+
+    t: Sequence[float]
+    q: Sequence[Sequence[float]]
+
+    def spec(self) -> dict:
+        return {"kind": "waypoints", "t": _vec(self.t), "q": np.asarray(self.q, dtype=float).tolist()}
+
+    @classmethod
+    def from_csv(cls, path: str | os.PathLike, joint_names: Sequence[str]) -> Waypoints:
+        """Read a CSV file with a header: a column ``t`` (s) and one column per joint, named
+        as the joints (or ``q1``, ``q2``, ...). Raises ``ValueError`` with one line naming the
+        file and the fault: a missing column, a bad number, times that do not increase."""
+        path = Path(path)
+        try:
+            text = path.read_text()
+        except OSError as e:
+            raise ValueError(f"{path}: cannot read ({e.strerror})") from None
+        rows = [r for r in csv.reader(text.splitlines()) if r and any(c.strip() for c in r)]
+        if not rows:
+            raise ValueError(f"{path}: empty file (expected a header: t, {', '.join(joint_names)})")
+        header = [c.strip() for c in rows[0]]
+        cols = []
+        for k, name in enumerate(["t", *joint_names]):
+            alias = "t" if k == 0 else f"q{k}"
+            if name in header:
+                cols.append(header.index(name))
+            elif alias in header:
+                cols.append(header.index(alias))
+            else:
+                raise ValueError(f"{path}: missing column '{name}' (header: {', '.join(header)})")
+        data = []
+        for line, r in enumerate(rows[1:], start=2):
+            try:
+                data.append([float(r[c]) for c in cols])
+            except (ValueError, IndexError):
+                raise ValueError(f"{path}:{line}: expected {len(cols)} numbers in columns {', '.join(header[c] for c in cols)}") from None
+        if len(data) < 2:
+            raise ValueError(f"{path}: need at least 2 waypoints, got {len(data)}")
+        a = np.array(data)
+        if not np.all(np.isfinite(a)):
+            line = int(np.argwhere(~np.isfinite(a))[0, 0]) + 2
+            raise ValueError(f"{path}:{line}: not a finite number")
+        bad = np.flatnonzero(np.diff(a[:, 0]) <= 0)
+        if bad.size:
+            k = int(bad[0]) + 1
+            raise ValueError(f"{path}:{k + 2}: time must increase strictly (t = {a[k, 0]:g} after {a[k - 1, 0]:g})")
+        return cls(a[:, 0], a[:, 1:])
+
+
+@dataclasses.dataclass
+class _Controller:
+    kp: PerJoint | None = None
+    kd: PerJoint | None = None
+    model: str = "wet"
+    rate: float | None = None
+    bandwidth: float | None = None
+    damping: float | None = None
+    kind: str = dataclasses.field(default="", init=False)
+
+    def spec(self) -> dict:
+        return _clean({"kind": self.kind, "model": self.model, "kp": _vec(self.kp), "kd": _vec(self.kd),
+                       "rate": self.rate, "bandwidth": self.bandwidth, "damping": self.damping})
+
+
+@dataclasses.dataclass
+class PDFeedforward(_Controller):
+    """``τ = ID_model(q_r, q̇_r, q̈_r) + Kp e + Kd ė`` (the seed's controller). ``model``:
+    ``"none"``, ``"dry"`` or ``"wet"``. Gains in N m/rad and N m s/rad; left out, each
+    joint's loop is critically damped at ``bandwidth`` Hz (default 5) on its inertia.
+    ``rate`` in Hz (default ``1/dt``)."""
+
+    def __post_init__(self):
+        self.kind = "pd_feedforward"
+
+
+@dataclasses.dataclass
+class ComputedTorque(_Controller):
+    """``τ = ID_model(q, q̇, q̈_r + Kp e + Kd ė)``; gains in 1/s² and 1/s."""
+
+    def __post_init__(self):
+        self.kind = "computed_torque"
+
+
+@dataclasses.dataclass
+class PID(_Controller):
+    """``τ = Kp e + Ki ∫e + Kd ė + G_model(q)`` (weight and buoyancy compensated)."""
+
+    ki: PerJoint | None = None
+
+    def __post_init__(self):
+        self.kind = "pid"
+
+    def spec(self) -> dict:
+        return _clean({**super().spec(), "ki": _vec(self.ki)})
+
+
+@dataclasses.dataclass
+class Actuator:
+    """The drives, at the joint side; each field a number (all joints) or one per joint:
+    gear ratio, rotor inertia (kg m², motor side; the joint feels ``G² J_m``), viscous
+    (N m s/rad) and Coulomb (N m) friction, the Coulomb smoothing velocity (rad/s), torque
+    limit (N m) and speed limit (rad/s)."""
+
+    gear_ratio: PerJoint | None = None
+    rotor_inertia: PerJoint | None = None
+    viscous: PerJoint | None = None
+    coulomb: PerJoint | None = None
+    coulomb_velocity: PerJoint | None = None
+    torque_limit: PerJoint | None = None
+    speed_limit: PerJoint | None = None
+
+    def spec(self) -> dict:
+        return _clean({f.name: _vec(getattr(self, f.name)) for f in dataclasses.fields(self)})
+
+
+def _as_spec(x: Any, what: str) -> dict | None:
+    if x is None or isinstance(x, dict):
+        return x
+    if isinstance(x, str):
+        return {"kind": x}
+    if hasattr(x, "spec"):
+        return x.spec()
+    raise ValueError(f"{what}: expected a dict, a name or a hydroarm.simulation object, got {type(x).__name__}")
+
+
+def model_spec(arm) -> dict:
+    """The ``[simulation]`` table of the arm's model file (``{}`` if it has none)."""
+    if not arm.source:
+        return {}
+    return tomllib.loads(arm.source).get("simulation", {})
+
+
+@dataclasses.dataclass
+class SimulationResult:
+    """A run, sampled at ``t`` (N,) s. ``q, qd, qdd`` (N, n) rad, rad/s, rad/s²; ``tau`` (N, n)
+    N m: the drive torques (held, limited); ``q_ref, qd_ref, qdd_ref`` (N, n) the reference;
+    ``terms``: name → (N, n), the breakdown of ``tau`` (:data:`BREAKDOWN_NAMES`; empty if
+    not recorded); ``gains``: the gains used; ``period``: the controller's, s."""
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray
+    q_ref: np.ndarray
+    qd_ref: np.ndarray
+    qdd_ref: np.ndarray
+    terms: dict[str, np.ndarray]
+    joint_names: list[str]
+    gains: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
+    period: float = float("nan")
+    steps: int = 0
+    rejected: int = 0
+
+    @property
+    def error(self) -> np.ndarray:
+        """Tracking error ``q_ref - q`` (N, n), rad."""
+        return self.q_ref - self.q
+
+    def summary(self) -> dict[str, dict[str, float]]:
+        """Per joint: peak and RMS torque (N m), peak and RMS tracking error (rad)."""
+        out = {}
+        for i, name in enumerate(self.joint_names):
+            tau, e = self.tau[:, i], self.error[:, i]
+            out[name] = {
+                "tau_peak": float(np.abs(tau).max()),
+                "tau_rms": float(np.sqrt(np.mean(tau**2))),
+                "error_peak": float(np.abs(e).max()),
+                "error_rms": float(np.sqrt(np.mean(e**2))),
+            }
+        return out
+
+    def _columns(self) -> list[tuple[str, np.ndarray]]:
+        cols = [("t", self.t)]
+        for field in ("q", "qd", "qdd", "tau", "q_ref", "qd_ref", "qdd_ref"):
+            a = getattr(self, field)
+            cols += [(f"{field}.{j}", a[:, i]) for i, j in enumerate(self.joint_names)]
+        for term, a in self.terms.items():
+            cols += [(f"term.{term}.{j}", a[:, i]) for i, j in enumerate(self.joint_names)]
+        return cols
+
+    def to_csv(self, path: str | os.PathLike) -> None:
+        """Write the time series as CSV (atomically): ``t``, then ``<field>.<joint>`` for
+        q, qd, qdd, tau, q_ref, qd_ref, qdd_ref, then ``term.<name>.<joint>``; full precision."""
+        cols = self._columns()
+        table = np.column_stack([c for _, c in cols])
+        with atomic_write(path, "w", newline="") as f:
+            f.write(",".join(n for n, _ in cols) + "\n")
+            np.savetxt(f, table, delimiter=",", fmt="%.17g")
+
+    @classmethod
+    def from_csv(cls, path: str | os.PathLike) -> SimulationResult:
+        """Read a file written by :meth:`to_csv`."""
+        path = Path(path)
+        with open(path, newline="") as f:
+            header = f.readline().strip().split(",")
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        if data.shape[1] != len(header) or header[0] != "t":
+            raise ValueError(f"{path}: not a hydroarm simulation CSV (header and rows disagree)")
+        joints = [h.split(".", 1)[1] for h in header if h.startswith("q.")]
+        col = {h: data[:, k] for k, h in enumerate(header)}
+
+        def block(prefix):
+            missing = [f"{prefix}.{j}" for j in joints if f"{prefix}.{j}" not in col]
+            if missing:
+                raise ValueError(f"{path}: missing column '{missing[0]}'")
+            return np.column_stack([col[f"{prefix}.{j}"] for j in joints])
+
+        terms = {}
+        for h in header:
+            if h.startswith("term."):
+                name = h[5:].rsplit(".", 1)[0]
+                if name not in terms:
+                    terms[name] = block(f"term.{name}")
+        fields = {f: block(f) for f in ("q", "qd", "qdd", "tau", "q_ref", "qd_ref", "qdd_ref")}
+        return cls(t=col["t"], terms=terms, joint_names=joints, **fields)
+
+
+def simulate(
+    arm,
+    reference: Any = None,
+    controller: Any = None,
+    duration: float | None = None,
+    dt: float | None = None,
+    *,
+    actuator: Any = None,
+    integrator: str | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    initial_q: Sequence[float] | None = None,
+    initial_qd: Sequence[float] | None = None,
+    record_terms: bool | None = None,
+    spec: dict | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> SimulationResult:
+    """Simulate ``arm`` (the plant, in its own fluid) tracking ``reference`` under ``controller``.
+
+    ``reference``: :class:`Sine`, :class:`Sines`, :class:`Quintic`, :class:`Waypoints` or a
+    dict like ``[simulation.reference]``. ``controller``: :class:`PDFeedforward`,
+    :class:`ComputedTorque`, :class:`PID`, a dict, or a kind name. ``duration`` and ``dt``
+    in s (``dt`` is the sample interval and RK4 step). ``actuator``: :class:`Actuator` or a
+    dict. ``integrator``: ``"rk4"`` or ``"dopri5"`` (with ``rtol``, ``atol``). The run
+    starts on the reference unless ``initial_q``/``initial_qd`` are given.
+
+    What is not given comes from ``spec`` (a ``[simulation]``-shaped dict), else from the
+    arm's model file's ``[simulation]`` table, else the defaults of ``docs/simulation.md``.
+    ``progress(fraction)`` is called about a hundred times during the run.
+
+    Raises ``ValueError`` for bad inputs (naming the field) and ``hydroarm.SimulationError``
+    if the state stops being finite (naming the time and the joint).
+    """
+    base = dict(model_spec(arm) if spec is None else spec)
+    over = {
+        "reference": _as_spec(reference, "reference"),
+        "controller": _as_spec(controller, "controller"),
+        "actuator": _as_spec(actuator, "actuator"),
+        "duration": None if duration is None else float(duration),
+        "dt": None if dt is None else float(dt),
+        "integrator": integrator,
+        "rtol": rtol,
+        "atol": atol,
+        "initial_q": _vec(initial_q),
+        "initial_qd": _vec(initial_qd),
+        "record_terms": record_terms,
+    }
+    if isinstance(controller, str) and isinstance(base.get("controller"), dict):
+        # a kind name alone keeps the table's other controller settings that still apply
+        kept = {k: v for k, v in base["controller"].items() if k in ("model", "rate", "bandwidth", "damping")}
+        over["controller"] = {**kept, "kind": controller}
+    base.update({k: v for k, v in over.items() if v is not None})
+    if base.get("integrator", "rk4") == "rk4":
+        base.pop("rtol", None)
+        base.pop("atol", None)
+    r = _core.simulate(arm, base, progress)
+    return SimulationResult(
+        t=r["t"], q=r["q"], qd=r["qd"], qdd=r["qdd"], tau=r["tau"], q_ref=r["q_ref"], qd_ref=r["qd_ref"],
+        qdd_ref=r["qdd_ref"], terms=dict(r["terms"]), joint_names=list(arm.joint_names), gains=dict(r["gains"]),
+        period=float(r["period"]), steps=int(r["steps"]), rejected=int(r["rejected"]),
+    )
+
+
+__all__ = [
+    "BREAKDOWN_NAMES", "Actuator", "ComputedTorque", "PDFeedforward", "PID", "Quintic", "SimulationResult",
+    "Sine", "Sines", "Waypoints", "model_spec", "simulate",
+]
