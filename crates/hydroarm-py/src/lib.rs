@@ -4,7 +4,7 @@
 mod args;
 mod sim;
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use hydroarm::algo::batch::for_each_row;
 use hydroarm::algo::TERM_NAMES;
@@ -96,34 +96,53 @@ impl Fluid {
 
 /// A serial arm, read-only: every method computes from the state it is given.
 #[pyclass(module = "hydroarm", frozen)]
-#[derive(Clone)]
 pub struct Arm {
     pub(crate) model: Arc<Model>,
     source: Option<String>,
     file: String,
+    /// A workspace kept for one-state calls (a call that finds it busy makes its own).
+    scratch: Mutex<Option<Data>>,
+}
+
+impl Clone for Arm {
+    fn clone(&self) -> Self {
+        Arm::new(self.model.clone(), self.source.clone(), self.file.clone())
+    }
+}
+
+impl Arm {
+    pub(crate) fn new(model: Arc<Model>, source: Option<String>, file: String) -> Self {
+        Arm { model, source, file, scratch: Mutex::new(None) }
+    }
+
+    /// Evaluate a per-state function over one state or a batch; `m` outputs per state.
+    fn eval<F>(&self, py: Python<'_>, rows: &Rows, m: usize, f: F) -> PyResult<Vec<f64>>
+    where
+        F: Fn(&mut Data, &[&[f64]], &mut [f64]) -> hydroarm::Result<()> + Sync + Send,
+    {
+        let model = &*self.model;
+        let mut out = vec![0.0; rows.count * m];
+        if rows.count == 1 {
+            let row: Vec<&[f64]> = rows.arrays.iter().map(|a| a.as_slice()).collect();
+            match self.scratch.try_lock() {
+                Ok(mut guard) => {
+                    let data = guard.get_or_insert_with(|| Data::new(model));
+                    f(data, &row, &mut out).map_err(to_py)?;
+                }
+                Err(_) => f(&mut Data::new(model), &row, &mut out).map_err(to_py)?,
+            }
+        } else {
+            let inputs: Vec<(&str, &[f64], usize)> =
+                rows.names.iter().zip(&rows.arrays).zip(&rows.widths).map(|((n, a), w)| (*n, a.as_slice(), *w)).collect();
+            py.allow_threads(|| for_each_row(model, &inputs, &mut out, m, &f)).map_err(to_py)?;
+        }
+        Ok(out)
+    }
 }
 
 fn pose_matrix(p: &Pose) -> [[f64; 4]; 4] {
     let m = p.to_matrix();
     std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
-}
-
-/// Evaluate a per-state function over one state or a batch; `m` outputs per state.
-fn eval<F>(py: Python<'_>, model: &Model, rows: &Rows, m: usize, f: F) -> PyResult<Vec<f64>>
-where
-    F: Fn(&mut Data, &[&[f64]], &mut [f64]) -> hydroarm::Result<()> + Sync + Send,
-{
-    let mut out = vec![0.0; rows.count * m];
-    if rows.count == 1 {
-        let mut data = Data::new(model);
-        let row: Vec<&[f64]> = rows.arrays.iter().map(|a| a.as_slice()).collect();
-        f(&mut data, &row, &mut out).map_err(to_py)?;
-    } else {
-        let inputs: Vec<(&str, &[f64], usize)> =
-            rows.names.iter().zip(&rows.arrays).zip(&rows.widths).map(|((n, a), w)| (*n, a.as_slice(), *w)).collect();
-        py.allow_threads(|| for_each_row(model, &inputs, &mut out, m, &f)).map_err(to_py)?;
-    }
-    Ok(out)
 }
 
 /// Shape a flat result as `(m,)` or `(N, m)`.
@@ -303,16 +322,12 @@ impl Arm {
     /// A copy of the arm in `fluid` (a `Fluid`), or in vacuum/air (`None`).
     #[pyo3(signature = (fluid))]
     fn with_fluid(&self, fluid: Option<Fluid>) -> Arm {
-        Arm {
-            model: Arc::new(self.model.with_fluid(fluid.map(|f| f.inner))),
-            source: self.source.clone(),
-            file: self.file.clone(),
-        }
+        Arm::new(Arc::new(self.model.with_fluid(fluid.map(|f| f.inner))), self.source.clone(), self.file.clone())
     }
 
     /// A copy of the arm without its payload.
     fn without_payload(&self) -> Arm {
-        Arm { model: Arc::new(self.model.with_payload(None)), source: self.source.clone(), file: self.file.clone() }
+        Arm::new(Arc::new(self.model.with_payload(None)), self.source.clone(), self.file.clone())
     }
 
     /// Joint torques `τ = D'(q) q̈ + H(q, q̇) + G(q) + T(q, q̇) - Σ Jᵢᵀ fextᵢ`.
@@ -328,7 +343,7 @@ impl Arm {
         let n = self.model.nv();
         let mut rows = state_args(py, &[("q", q), ("qd", qd), ("qdd", qdd)], n)?;
         args::add_fext(py, &mut rows, fext, n)?;
-        let out = eval(py, &self.model, &rows, n, |data, x, out| {
+        let out = self.eval(py, &rows, n, |data, x, out| {
             let fr = fext_rows(x);
             let tau = hydroarm::rnea(&self.model, data, x[0], x[1], x[2], fr.as_deref(), hydroarm::Terms::ALL)?;
             out.copy_from_slice(tau);
@@ -341,7 +356,7 @@ impl Arm {
     fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
         let rows = state_args(py, &[("q", q)], n)?;
-        let out = eval(py, &self.model, &rows, n * n, |data, x, out| {
+        let out = self.eval(py, &rows, n * n, |data, x, out| {
             let m = hydroarm::mass_matrix(&self.model, data, x[0])?;
             // row-major
             for r in 0..n {
@@ -367,7 +382,7 @@ impl Arm {
         let n = self.model.nv();
         let mut rows = state_args(py, &[("q", q), ("qd", qd), ("tau", tau)], n)?;
         args::add_fext(py, &mut rows, fext, n)?;
-        let out = eval(py, &self.model, &rows, n, |data, x, out| {
+        let out = self.eval(py, &rows, n, |data, x, out| {
             let fr = fext_rows(x);
             let qdd = hydroarm::forward_dynamics(&self.model, data, x[0], x[1], x[2], fr.as_deref())?;
             out.copy_from_slice(qdd);
@@ -380,7 +395,7 @@ impl Arm {
     fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
         let rows = state_args(py, &[("q", q)], n)?;
-        let out = eval(py, &self.model, &rows, n, |data, x, out| {
+        let out = self.eval(py, &rows, n, |data, x, out| {
             out.copy_from_slice(hydroarm::gravity(&self.model, data, x[0])?);
             Ok(())
         })?;
@@ -391,7 +406,7 @@ impl Arm {
     fn bias<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
         let rows = state_args(py, &[("q", q), ("qd", qd)], n)?;
-        let out = eval(py, &self.model, &rows, n, |data, x, out| {
+        let out = self.eval(py, &rows, n, |data, x, out| {
             out.copy_from_slice(hydroarm::bias(&self.model, data, x[0], x[1])?);
             Ok(())
         })?;
@@ -402,7 +417,7 @@ impl Arm {
     fn drag<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
         let rows = state_args(py, &[("q", q), ("qd", qd)], n)?;
-        let out = eval(py, &self.model, &rows, n, |data, x, out| {
+        let out = self.eval(py, &rows, n, |data, x, out| {
             out.copy_from_slice(hydroarm::drag(&self.model, data, x[0], x[1])?);
             Ok(())
         })?;
@@ -420,7 +435,7 @@ impl Arm {
     ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
         let rows = state_args(py, &[("q", q), ("qd", qd), ("qdd", qdd)], n)?;
-        let out = eval(py, &self.model, &rows, 6, |data, x, out| {
+        let out = self.eval(py, &rows, 6, |data, x, out| {
             let w = hydroarm::base_wrench(&self.model, data, x[0], x[1], x[2])?;
             out.copy_from_slice(w.as_slice());
             Ok(())
@@ -433,7 +448,7 @@ impl Arm {
     fn forward_kinematics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
         let rows = state_args(py, &[("q", q)], n)?;
-        let out = eval(py, &self.model, &rows, (n + 1) * 16, |data, x, out| {
+        let out = self.eval(py, &rows, (n + 1) * 16, |data, x, out| {
             let tool = hydroarm::forward_kinematics(&self.model, data, x[0])?;
             for (k, p) in data.o.iter().chain(std::iter::once(&tool)).enumerate() {
                 let m = pose_matrix(p);
@@ -455,7 +470,7 @@ impl Arm {
     fn tool_pose<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
         let rows = state_args(py, &[("q", q)], n)?;
-        let out = eval(py, &self.model, &rows, 16, |data, x, out| {
+        let out = self.eval(py, &rows, 16, |data, x, out| {
             let m = pose_matrix(&hydroarm::forward_kinematics(&self.model, data, x[0])?);
             for r in 0..4 {
                 out[r * 4..r * 4 + 4].copy_from_slice(&m[r]);
@@ -469,7 +484,7 @@ impl Arm {
     fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
         let rows = state_args(py, &[("q", q)], n)?;
-        let out = eval(py, &self.model, &rows, 6 * n, |data, x, out| {
+        let out = self.eval(py, &rows, 6 * n, |data, x, out| {
             let j = hydroarm::jacobian(&self.model, data, x[0])?;
             for r in 0..6 {
                 for c in 0..n {
@@ -494,7 +509,7 @@ impl Arm {
         let n = self.model.nv();
         let k = TERM_NAMES.len();
         let rows = state_args(py, &[("q", q), ("qd", qd), ("qdd", qdd)], n)?;
-        let out = eval(py, &self.model, &rows, k * n, |data, x, out| {
+        let out = self.eval(py, &rows, k * n, |data, x, out| {
             let t = hydroarm::torque_terms(&self.model, data, x[0], x[1], x[2])?;
             for (p, part) in t.parts.iter().enumerate() {
                 out[p * n..(p + 1) * n].copy_from_slice(part);
@@ -535,7 +550,7 @@ fn load(py: Python<'_>, model: &str) -> PyResult<Arm> {
     let (text, file) = hydroarm::io::read_source(model).map_err(to_py)?;
     let m = hydroarm::io::load_str(&text, &file).map_err(to_py)?;
     warn_model(py, &m)?;
-    Ok(Arm { model: Arc::new(m), source: Some(text), file })
+    Ok(Arm::new(Arc::new(m), Some(text), file))
 }
 
 /// Load a model from TOML text; `name` labels it in error messages.
@@ -544,7 +559,7 @@ fn load(py: Python<'_>, model: &str) -> PyResult<Arm> {
 fn loads(py: Python<'_>, text: &str, name: &str) -> PyResult<Arm> {
     let m = hydroarm::io::load_str(text, name).map_err(to_py)?;
     warn_model(py, &m)?;
-    Ok(Arm { model: Arc::new(m), source: Some(text.to_string()), file: name.to_string() })
+    Ok(Arm::new(Arc::new(m), Some(text.to_string()), name.to_string()))
 }
 
 /// Names of the built-in models.

@@ -8,7 +8,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result};
 use crate::hydro::{cylinder_added_mass, Cylinder, Fluid};
-use crate::spatial::{join, rigid_inertia, Mat3, Mat6, Pose, Vec3, Vec6};
+use crate::spatial::{join, rigid_inertia, Mat3, Mat6, Pose, RigidInertia, Vec3, Vec6};
 
 /// Joint type.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -37,6 +37,25 @@ pub struct Joint {
     pub post: Pose,
     /// Motion subspace `S`, body coordinates (constant): the body's spatial velocity per unit `q̇`.
     pub s: Vec6,
+    /// `axis` is exactly `z` (every D-H row): `placement` turns two columns of `pre` instead
+    /// of composing a Rodrigues rotation.
+    axis_is_z: bool,
+    /// `post` is a pure translation (modified D-H rows, general placements).
+    post_is_translation: bool,
+    /// The shape of `s`, for the products the recursions take with it.
+    subspace: Subspace,
+}
+
+/// Special forms of a joint's motion subspace: most joints turn about, or slide along, the
+/// body's own `z` axis, and products with `S` then cost a few multiplications.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Subspace {
+    /// `S = [e_z; 0]`.
+    RevoluteZ,
+    /// `S = [0; e_z]`.
+    PrismaticZ,
+    /// Any other `S`.
+    General,
 }
 
 impl Joint {
@@ -50,7 +69,16 @@ impl Joint {
             JointKind::Prismatic => join(&Vec3::zeros(), &axis),
         };
         let s = post.motion_to_child(&sj);
-        Joint { name: name.into(), kind, pre, axis, offset, post, s }
+        let axis_is_z = axis == Vec3::z();
+        let post_is_translation = post.r == Mat3::identity();
+        let subspace = if s == Vec6::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0) {
+            Subspace::RevoluteZ
+        } else if s == Vec6::new(0.0, 0.0, 0.0, 0.0, 0.0, 1.0) {
+            Subspace::PrismaticZ
+        } else {
+            Subspace::General
+        };
+        Joint { name: name.into(), kind, pre, axis, offset, post, s, axis_is_z, post_is_translation, subspace }
     }
 
     /// Modified D-H row (Craig): `T(i-1,i) = Rx(α) Tx(a) Rz(θ + q) Tz(d)` for a revolute
@@ -89,15 +117,59 @@ impl Joint {
         }
     }
 
-    /// Placement of the body frame in its parent at joint position `q`.
+    /// `S x`: the body's spatial velocity (or acceleration) from a joint rate (acceleration) `x`.
+    #[inline]
+    pub fn motion(&self, x: f64) -> Vec6 {
+        match self.subspace {
+            Subspace::RevoluteZ => Vec6::new(0.0, 0.0, x, 0.0, 0.0, 0.0),
+            Subspace::PrismaticZ => Vec6::new(0.0, 0.0, 0.0, 0.0, 0.0, x),
+            Subspace::General => self.s * x,
+        }
+    }
+
+    /// `v ×m (S q̇)`: the velocity-product acceleration of the joint's own motion.
+    #[inline]
+    pub fn cross_motion(&self, v: &Vec6, qd: f64) -> Vec6 {
+        match self.subspace {
+            Subspace::RevoluteZ => Vec6::new(v[1] * qd, -v[0] * qd, 0.0, v[4] * qd, -v[3] * qd, 0.0),
+            Subspace::PrismaticZ => Vec6::new(0.0, 0.0, 0.0, v[1] * qd, -v[0] * qd, 0.0),
+            Subspace::General => crate::spatial::cross_motion(v, &(self.s * qd)),
+        }
+    }
+
+    /// `Sᵀ f`: the joint torque (force) that a body force `f` needs.
+    #[inline]
+    pub fn project(&self, f: &Vec6) -> f64 {
+        match self.subspace {
+            Subspace::RevoluteZ => f[2],
+            Subspace::PrismaticZ => f[5],
+            Subspace::General => self.s.dot(f),
+        }
+    }
+
+    /// Placement of the body frame in its parent at joint position `q`:
+    /// `pre · J(q + offset) · post`.
     #[inline]
     pub fn placement(&self, q: f64) -> Pose {
         let x = q + self.offset;
-        let motion = match self.kind {
-            JointKind::Revolute => Pose::rot_axis(&self.axis, x),
-            JointKind::Prismatic => Pose::translation(x * self.axis),
+        // pre · J(x)
+        let moved = match self.kind {
+            JointKind::Revolute if self.axis_is_z => {
+                // pre.r · Rz(x): turn the first two columns of pre.r by x
+                let (s, c) = x.sin_cos();
+                let r = &self.pre.r;
+                let (c0, c1) = (r.column(0), r.column(1));
+                Pose { r: Mat3::from_columns(&[c * c0 + s * c1, c * c1 - s * c0, r.column(2).into()]), p: self.pre.p }
+            }
+            JointKind::Revolute => self.pre.then(&Pose::rot_axis(&self.axis, x)),
+            JointKind::Prismatic => Pose { r: self.pre.r, p: self.pre.p + self.pre.r * (x * self.axis) },
         };
-        self.pre.then(&motion).then(&self.post)
+        // · post
+        if self.post_is_translation {
+            Pose { r: moved.r, p: moved.p + moved.r * self.post.p }
+        } else {
+            moved.then(&self.post)
+        }
     }
 }
 
@@ -169,6 +241,10 @@ pub struct BodyDynamics {
     pub added: Mat6,
     /// `rigid + payload`: the rigid part used in the velocity terms.
     pub rigid_total: Mat6,
+    /// The same in compact form, for the recursions' products.
+    pub rigid_body: RigidInertia,
+    /// Whether the body has added mass (a wet link).
+    pub wet: bool,
     /// `rigid + payload + added`: the inertia the recursions use.
     pub inertia: Mat6,
     /// Link weight as mass and first moment `(m, m c)`.
@@ -274,6 +350,7 @@ impl Model {
             .map(|i| {
                 let link = &self.links[i];
                 let rigid = rigid_inertia(link.mass, &link.com, &link.inertia);
+                let mut rigid_body = RigidInertia::new(link.mass, &link.com, &link.inertia);
                 let mut added = Mat6::zeros();
                 if rho > 0.0 {
                     for c in &link.cylinders {
@@ -288,6 +365,7 @@ impl Model {
                     let c_body = self.tool.apply(&p.com);
                     let i_body = r * p.inertia * r.transpose();
                     payload = rigid_inertia(p.mass, &c_body, &i_body);
+                    rigid_body = rigid_body + RigidInertia::new(p.mass, &c_body, &i_body);
                     payload_weight = (p.mass, p.mass * c_body);
                     let b_body = self.tool.apply(&p.cob);
                     payload_buoyancy = (rho * p.volume, rho * p.volume * b_body);
@@ -304,6 +382,8 @@ impl Model {
                     payload,
                     added,
                     rigid_total,
+                    rigid_body,
+                    wet: added != Mat6::zeros(),
                     inertia: rigid_total + added,
                     weight,
                     payload_weight,

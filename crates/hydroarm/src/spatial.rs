@@ -78,6 +78,50 @@ pub fn rigid_inertia(m: f64, c: &Vec3, ic: &Mat3) -> Mat6 {
     out
 }
 
+/// A rigid body's spatial inertia in compact form: mass `m`, first moment `h = m c` and the
+/// rotational inertia `i` about the frame origin (`Ic + m [c]×[c]×ᵀ`). Products with it cost
+/// half those of the full 6×6 matrix ([`rigid_inertia`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RigidInertia {
+    /// Mass, kg.
+    pub m: f64,
+    /// First moment `m c`, kg m.
+    pub h: Vec3,
+    /// Rotational inertia about the frame origin, kg m².
+    pub i: Mat3,
+}
+
+impl RigidInertia {
+    /// From mass, centre of mass and the inertia tensor about the centre of mass.
+    pub fn new(m: f64, c: &Vec3, ic: &Mat3) -> Self {
+        let cx = skew(c);
+        RigidInertia { m, h: m * c, i: ic + m * cx * cx.transpose() }
+    }
+    /// `I v = [i ω + h × v_l; m v_l - h × ω]`.
+    #[inline]
+    pub fn mul(&self, v: &Vec6) -> Vec6 {
+        let (w, vl) = (ang(v), lin(v));
+        join(&(self.i * w + self.h.cross(&vl)), &(self.m * vl - self.h.cross(&w)))
+    }
+    /// The full 6×6 matrix.
+    pub fn to_matrix(&self) -> Mat6 {
+        let hx = skew(&self.h);
+        let mut out = Mat6::zeros();
+        out.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.i);
+        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&hx);
+        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&hx.transpose());
+        out.fixed_view_mut::<3, 3>(3, 3).copy_from(&(self.m * Mat3::identity()));
+        out
+    }
+}
+
+impl std::ops::Add for RigidInertia {
+    type Output = RigidInertia;
+    fn add(self, o: RigidInertia) -> RigidInertia {
+        RigidInertia { m: self.m + o.m, h: self.h + o.h, i: self.i + o.i }
+    }
+}
+
 /// Placement of a child frame in its parent: `x_parent = R x_child + p`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pose {
@@ -145,8 +189,7 @@ impl Pose {
     #[inline]
     pub fn motion_to_child(&self, m: &Vec6) -> Vec6 {
         let w = ang(m);
-        let rt = self.r.transpose();
-        join(&(rt * w), &(rt * (lin(m) + w.cross(&self.p))))
+        join(&self.r.tr_mul(&w), &self.r.tr_mul(&(lin(m) + w.cross(&self.p))))
     }
     /// Motion vector from child to parent coordinates (`X⁻¹ m`):
     /// `ω = R ω'`, `v = R v' + p × ω`.
@@ -165,9 +208,8 @@ impl Pose {
     /// Force vector from parent to child coordinates (`X⁻ᵀ f`).
     #[inline]
     pub fn force_to_child(&self, f: &Vec6) -> Vec6 {
-        let rt = self.r.transpose();
         let fl = lin(f);
-        join(&(rt * (ang(f) - self.p.cross(&fl))), &(rt * fl))
+        join(&self.r.tr_mul(&(ang(f) - self.p.cross(&fl))), &self.r.tr_mul(&fl))
     }
     /// The 6×6 motion transform `X` (parent → child).
     pub fn motion_matrix(&self) -> Mat6 {
@@ -224,6 +266,17 @@ mod tests {
         let f = Vec6::new(0.3, 0.1, -0.7, 2.0, -1.0, 0.4);
         assert!((cross_motion(&v, &m).dot(&f) + m.dot(&cross_force(&v, &f))).abs() < 1e-14);
         assert!(v.dot(&cross_force(&v, &f)).abs() < 1e-14);
+    }
+
+    #[test]
+    fn compact_rigid_inertia_equals_the_matrix() {
+        let c = Vec3::new(0.1, -0.2, 0.3);
+        let ic = Mat3::new(0.02, 0.001, 0.0, 0.001, 0.03, -0.002, 0.0, -0.002, 0.04);
+        let full = rigid_inertia(2.0, &c, &ic);
+        let compact = RigidInertia::new(2.0, &c, &ic);
+        assert!((compact.to_matrix() - full).norm() < 1e-15);
+        let v = Vec6::new(0.2, 0.5, -0.1, 0.3, -0.8, 0.6);
+        assert!((compact.mul(&v) - full * v).norm() < 1e-15);
     }
 
     #[test]

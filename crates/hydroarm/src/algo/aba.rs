@@ -5,7 +5,7 @@ use super::check_len;
 use super::rnea::{base_current, bias_force, check_fext, Terms};
 use crate::error::Result;
 use crate::model::{Data, Model};
-use crate::spatial::{cross_motion, Vec6};
+use crate::spatial::Vec6;
 
 /// ABA without size checks; fills `data.x, v, c, g, cv, ic (articulated), pa, u, d, uu, a, qdd`.
 ///
@@ -27,15 +27,14 @@ pub(crate) fn aba_unchecked(
         let joint = &model.joints[i];
         // v_i = X_i v_{i-1} + S_i q̇_i ;  c_i = v_i ×m S_i q̇_i ;  I^A_i = I_i ;  p^A_i = p_i(v_i)
         let x = joint.placement(q[i]);
-        let vj = joint.s * qd[i];
-        v = x.motion_to_child(&v) + vj;
-        g = x.r.transpose() * g;
+        v = x.motion_to_child(&v) + joint.motion(qd[i]);
+        g = x.r.tr_mul(&g);
         c = c.map(|c| x.motion_to_child(&c));
         data.x[i] = x;
         data.v[i] = v;
         data.g[i] = g;
         data.c[i] = c.unwrap_or_default();
-        data.cv[i] = cross_motion(&v, &vj);
+        data.cv[i] = joint.cross_motion(&v, qd[i]);
         data.ic[i] = model.bodies[i].inertia;
         data.pa[i] = bias_force(model, i, &v, c.as_ref(), &g, fext.map(|fe| &fe[i]), Terms::ALL);
     }
@@ -44,7 +43,7 @@ pub(crate) fn aba_unchecked(
         let s = model.joints[i].s;
         let u = data.ic[i] * s;
         let d = s.dot(&u) + armature.map_or(0.0, |a| a[i]);
-        let uu = tau[i] - s.dot(&data.pa[i]);
+        let uu = tau[i] - model.joints[i].project(&data.pa[i]);
         data.u[i] = u;
         data.d[i] = d;
         data.uu[i] = uu;
@@ -64,7 +63,7 @@ pub(crate) fn aba_unchecked(
         // a' = X_i a_{i-1} + c_i ;  q̈_i = (u_i - U_iᵀ a') / D_i ;  a_i = a' + S_i q̈_i
         let ap = data.x[i].motion_to_child(&a) + data.cv[i];
         let qdd = (data.uu[i] - data.u[i].dot(&ap)) / data.d[i];
-        a = ap + model.joints[i].s * qdd;
+        a = ap + model.joints[i].motion(qdd);
         data.qdd[i] = qdd;
         data.a[i] = a;
     }

@@ -8,6 +8,9 @@ use rayon::prelude::*;
 use crate::error::{Error, Result};
 use crate::model::{Data, Model};
 
+/// Rows handed to a worker at a time.
+const BLOCK_ROWS: usize = 512;
+
 /// Apply `f(data, row_k_of_each_input, out_row)` to every row, in parallel.
 ///
 /// `inputs` are `(N, n_in)` arrays with the same `N`; `out` is `(N, m)`.
@@ -30,15 +33,21 @@ where
     if m == 0 {
         return Ok(());
     }
-    out.par_chunks_mut(m).enumerate().try_for_each_init(
+    // rows go to the workers in blocks, each block through one workspace
+    let block = BLOCK_ROWS.min(rows.div_ceil(rayon::current_num_threads()).max(1));
+    out.par_chunks_mut(m * block).enumerate().try_for_each_init(
         || (Data::new(model), Vec::with_capacity(inputs.len())),
-        |(data, rows_k), (k, out_k)| {
-            rows_k.clear();
-            rows_k.extend(inputs.iter().map(|(_, x, w)| &x[k * w..(k + 1) * w]));
-            f(data, rows_k, out_k).map_err(|e| match e {
-                Error::Value { arg, message } => Error::Value { arg: format!("{arg}[{k}]"), message },
-                other => other,
-            })
+        |(data, rows_k), (b, out_block)| {
+            for (r, out_k) in out_block.chunks_mut(m).enumerate() {
+                let k = b * block + r;
+                rows_k.clear();
+                rows_k.extend(inputs.iter().map(|(_, x, w)| &x[k * w..(k + 1) * w]));
+                f(data, rows_k, out_k).map_err(|e| match e {
+                    Error::Value { arg, message } => Error::Value { arg: format!("{arg}[{k}]"), message },
+                    other => other,
+                })?;
+            }
+            Ok(())
         },
     )
 }

@@ -23,7 +23,9 @@ pub(crate) fn check_len(arg: &str, x: &[f64], n: usize) -> Result<()> {
     if x.len() != n {
         return Err(Error::shape(arg, format!("({n},)"), format!("({},)", x.len())));
     }
-    if let Some(k) = x.iter().position(|v| !v.is_finite()) {
+    // x · 0 is NaN exactly where x is not finite: one pass without branches
+    if x.iter().map(|v| v * 0.0).sum::<f64>().is_nan() {
+        let k = x.iter().position(|v| !v.is_finite()).unwrap_or(0);
         return Err(Error::value(arg, format!("entry {k} is not finite ({})", x[k])));
     }
     Ok(())

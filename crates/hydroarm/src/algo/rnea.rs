@@ -34,31 +34,44 @@ impl Terms {
 /// needs: `p_i = v ×* (I_rb v) + M_A (v ×m c) + v_r ×* (M_A v_r) - w_i - f_drag(v_r) - f_ext`,
 /// with `c = [0; u_c]` the current and `v_r = v - c` the velocity relative to the fluid.
 /// (`M_A (v ×m c)` is the rate of change of the current's body-frame components: the fluid
-/// velocity is constant in the base frame, so `ν̇_r = a + v ×m c`.)
-#[inline]
+/// velocity is constant in the base frame, so `ν̇_r = a + v ×m c`.) Without a current
+/// (`c = None`) the velocity terms are `v ×* ((I_rb + M_A) v)`.
+#[inline(always)]
 pub(crate) fn bias_force(
     model: &Model,
     i: usize,
     v: &Vec6,
-    c: &Vec6,
+    c: Option<&Vec6>,
     g: &Vec3,
     fext: Option<&Vec6>,
     terms: Terms,
 ) -> Vec6 {
     let body = &model.bodies[i];
     let mut p = Vec6::zeros();
-    if terms.velocity {
-        p += cross_force(v, &(body.rigid_total * v));
-    }
-    if let Some(fluid) = &model.fluid {
-        let vr = v - c;
-        if terms.velocity {
-            p += body.added * cross_motion(v, c) + cross_force(&vr, &(body.added * vr));
-        }
-        if terms.drag {
-            for cyl in &model.links[i].cylinders {
-                p -= cylinder_drag(cyl, &vr, fluid.density, fluid.kinematic_viscosity);
+    let vr = match c {
+        Some(c) => {
+            let vr = v - c;
+            if terms.velocity {
+                p += cross_force(v, &body.rigid_body.mul(v))
+                    + body.added * cross_motion(v, c)
+                    + cross_force(&vr, &(body.added * vr));
             }
+            vr
+        }
+        None => {
+            if terms.velocity {
+                let mut h = body.rigid_body.mul(v);
+                if body.wet {
+                    h += body.added * v;
+                }
+                p += cross_force(v, &h);
+            }
+            *v
+        }
+    };
+    if let (true, Some(fluid)) = (terms.drag, &model.fluid) {
+        for cyl in &model.links[i].cylinders {
+            p -= cylinder_drag(cyl, &vr, fluid.density, fluid.kinematic_viscosity);
         }
     }
     if terms.gravity {
@@ -70,10 +83,10 @@ pub(crate) fn bias_force(
     p
 }
 
-/// The current `[0; u_c]` in base coordinates (zero in vacuum).
+/// The current `[0; u_c]` in base coordinates, or `None` in vacuum or still water.
 #[inline]
-pub(crate) fn base_current(model: &Model) -> Vec6 {
-    model.fluid.map_or(Vec6::zeros(), |f| join(&Vec3::zeros(), &f.current))
+pub(crate) fn base_current(model: &Model) -> Option<Vec6> {
+    model.fluid.filter(|f| f.current != Vec3::zeros()).map(|f| join(&Vec3::zeros(), &f.current))
 }
 
 /// RNEA without size checks; fills `data.x, v, a, f, g, c, tau, f_base`.
@@ -94,27 +107,30 @@ pub(crate) fn rnea_unchecked(
         let joint = &model.joints[i];
         // X_i = X_J(q_i) ;  v_i = X_i v_{i-1} + S_i q̇_i ;  a_i = X_i a_{i-1} + S_i q̈_i + v_i ×m S_i q̇_i
         let x = joint.placement(q[i]);
-        let vj = joint.s * qd[i];
-        v = x.motion_to_child(&v) + vj;
-        a = x.motion_to_child(&a) + joint.s * qdd[i] + cross_motion(&v, &vj);
+        v = x.motion_to_child(&v) + joint.motion(qd[i]);
+        a = x.motion_to_child(&a) + joint.motion(qdd[i]) + joint.cross_motion(&v, qd[i]);
         // g_i = Rᵀ g_{i-1} ;  c_i = X_i c_{i-1} (the uniform current, a pure translation field)
-        g = x.r.transpose() * g;
-        c = x.motion_to_child(&c);
+        g = x.r.tr_mul(&g);
+        c = c.map(|c| x.motion_to_child(&c));
         // f_i = I_i a_i + p_i(v_i, v_i - c_i)
-        let mut f = bias_force(model, i, &v, &c, &g, fext.map(|fe| &fe[i]), terms);
+        let mut f = bias_force(model, i, &v, c.as_ref(), &g, fext.map(|fe| &fe[i]), terms);
         if terms.inertia {
-            f += model.bodies[i].inertia * a;
+            let body = &model.bodies[i];
+            f += body.rigid_body.mul(&a);
+            if body.wet {
+                f += body.added * a;
+            }
         }
         data.x[i] = x;
         data.v[i] = v;
         data.a[i] = a;
         data.g[i] = g;
-        data.c[i] = c;
+        data.c[i] = c.unwrap_or_default();
         data.f[i] = f;
     }
     for i in (0..n).rev() {
         // τ_i = S_iᵀ f_i ;  f_{i-1} += X_iᵀ f_i
-        data.tau[i] = model.joints[i].s.dot(&data.f[i]);
+        data.tau[i] = model.joints[i].project(&data.f[i]);
         let f_parent = data.x[i].force_to_parent(&data.f[i]);
         if i > 0 {
             data.f[i - 1] += f_parent;

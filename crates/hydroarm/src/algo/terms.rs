@@ -28,7 +28,7 @@ pub fn torque_terms(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: 
     let n = model.nv();
     let mut forces = vec![[Vec6::zeros(); 7]; n];
     let (mut v, mut aq, mut av) = (Vec6::zeros(), Vec6::zeros(), Vec6::zeros());
-    let (mut g, mut c) = (model.gravity, base_current(model));
+    let (mut g, mut c) = (model.gravity, base_current(model).unwrap_or_default());
     for i in 0..n {
         let joint = &model.joints[i];
         let body = &model.bodies[i];

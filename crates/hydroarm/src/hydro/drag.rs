@@ -12,22 +12,22 @@
 //! cylinder (the normal velocity vanishes, or nearly, on or close to it), the closed-form
 //! antiderivatives are used; they are well conditioned there because every quantity in them
 //! is of the order of `L`. When the branch points are far, the closed forms suffer
-//! cancellation, and the integrand is so smooth that 16-point Gauss–Legendre quadrature is
-//! exact to rounding: its error is bounded by `(64/15) M ρ⁻³² / (ρ² - 1)` where `ρ ≥ 3` is the
+//! cancellation, and the integrand is so smooth that `n`-point Gauss–Legendre quadrature is
+//! exact to rounding: its error is bounded by `(64/15) M ρ⁻²ⁿ / (ρ² - 1)` where `ρ` is the
 //! Bernstein-ellipse parameter of the branch points (Trefethen, *Approximation Theory and
-//! Approximation Practice*, Thm 19.3), below 1e-15 of the integral.
+//! Approximation Practice*, Thm 19.3). `n` is the smallest of 4, 6, 8, 12, 16 for which that
+//! bound is below 1e-17 (in units of `M`, the integrand's size on the ellipse); below
+//! `ρ = 3.31`, where 16 points would no longer do, the closed form is used.
 
 use std::sync::OnceLock;
-
-use nalgebra::Complex;
 
 use super::{dnv_cd_infinite, dnv_length_factor, Cylinder, DragCoefficient};
 use crate::spatial::{ang, join, lin, Vec3, Vec6};
 
-/// Number of Gauss–Legendre nodes used where the integrand is analytic near the cylinder.
-const GL_NODES: usize = 16;
-/// Bernstein-ellipse parameter above which quadrature is used instead of the closed form.
-const RHO_QUADRATURE: f64 = 3.0;
+/// `(ρ_min, n)`: `n` Gauss–Legendre nodes integrate to 1e-17 (`(64/15) ρ⁻²ⁿ/(ρ²-1)`) when the
+/// Bernstein parameter of the branch points is at least `ρ_min`; the first row that applies
+/// is used, and below the last the closed form.
+const GL_RULES: [(f64, usize); 5] = [(57.95, 4), (18.18, 6), (9.55, 8), (4.78, 12), (3.31, 16)];
 
 /// Gauss–Legendre nodes and weights on [-1, 1], by Newton's method on `P_n` (n ≥ 1).
 pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
@@ -57,9 +57,18 @@ pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
     (x, w)
 }
 
-fn gl16() -> &'static (Vec<f64>, Vec<f64>) {
-    static NODES: OnceLock<(Vec<f64>, Vec<f64>)> = OnceLock::new();
-    NODES.get_or_init(|| gauss_legendre(GL_NODES))
+/// The Gauss–Legendre rules of [`GL_RULES`], computed once.
+fn gl_rule(k: usize) -> &'static (Vec<f64>, Vec<f64>) {
+    static RULES: OnceLock<Vec<(Vec<f64>, Vec<f64>)>> = OnceLock::new();
+    &RULES.get_or_init(|| GL_RULES.iter().map(|&(_, n)| gauss_legendre(n)).collect())[k]
+}
+
+/// Bernstein-ellipse parameter of the point `(x, y)` for the interval [-1, 1]: `ρ = a + √(a²-1)`
+/// with `a = (|z - 1| + |z + 1|)/2` the ellipse's semi-major axis.
+#[inline]
+fn bernstein_rho(x: f64, y: f64) -> f64 {
+    let a = 0.5 * (((x - 1.0) * (x - 1.0) + y * y).sqrt() + ((x + 1.0) * (x + 1.0) + y * y).sqrt());
+    a + (a * a - 1.0).max(0.0).sqrt()
 }
 
 /// `∫ √(t² + h²) dt`.
@@ -80,11 +89,9 @@ pub fn strip_moments(a: &Vec3, b: &Vec3, l: f64) -> [f64; 3] {
     let s0 = -a.dot(b) / c;
     let h = a.cross(b).norm() / c;
     // Bernstein parameter of the branch point s₀ + i h mapped to [-1, 1]
-    let z = Complex::new((2.0 * s0 - l) / l, 2.0 * h / l);
-    let root = (z * z - Complex::new(1.0, 0.0)).sqrt();
-    let rho = (z + root).norm().max((z - root).norm());
-    if rho > RHO_QUADRATURE {
-        let (x, w) = gl16();
+    let rho = bernstein_rho((2.0 * s0 - l) / l, 2.0 * h / l);
+    if let Some(k) = GL_RULES.iter().position(|&(rho_min, _)| rho >= rho_min) {
+        let (x, w) = gl_rule(k);
         let mut j = [0.0; 3];
         for (xi, wi) in x.iter().zip(w) {
             let s = 0.5 * l * (xi + 1.0);

@@ -1,0 +1,53 @@
+//! Time the engine's recursions on the seed arm, dry and wet, without Python:
+//! `cargo run --release --example bench_rnea`. (The peer comparisons are in `benches/`.)
+//! `BENCH_ONLY=<label prefix>` runs one, `BENCH_REPS=<n>` sets the count: with
+//! `valgrind --tool=callgrind` that gives instructions per call, repeatable under load.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use hydroarm::{io, Data, Fluid, Model, Terms};
+
+fn time<F: FnMut(usize)>(label: &str, reps: usize, mut f: F) {
+    if std::env::var("BENCH_ONLY").is_ok_and(|only| !label.starts_with(&only)) {
+        return;
+    }
+    for k in 0..reps / 10 {
+        f(k);
+    }
+    let t = Instant::now();
+    for k in 0..reps {
+        f(k);
+    }
+    let ns = t.elapsed().as_secs_f64() * 1e9 / reps as f64;
+    println!("{label:<28} {ns:8.1} ns");
+}
+
+fn main() {
+    let wet = io::load_builtin("lin2010").unwrap();
+    let arms: [(&str, Model); 3] = [
+        ("dry", wet.with_fluid(None)),
+        ("wet", wet.clone()),
+        ("wet + current", wet.with_fluid(Some(Fluid { current: [0.3, 0.1, 0.0].into(), ..Fluid::seawater() }))),
+    ];
+    let states: Vec<[f64; 3]> = (0..1024).map(|k| {
+        let x = k as f64 * 0.37;
+        [x.sin(), (1.3 * x).cos(), (0.7 * x).sin()]
+    }).collect();
+    let reps = std::env::var("BENCH_REPS").ok().and_then(|r| r.parse().ok()).unwrap_or(2_000_000);
+    for (name, arm) in &arms {
+        let mut data = Data::new(arm);
+        time(&format!("rnea {name}"), reps, |k| {
+            let s = &states[k & 1023];
+            black_box(hydroarm::rnea(arm, &mut data, s, s, s, None, Terms::ALL).unwrap());
+        });
+        time(&format!("crba {name}"), reps / 2, |k| {
+            let s = &states[k & 1023];
+            black_box(hydroarm::mass_matrix(arm, &mut data, s).unwrap());
+        });
+        time(&format!("aba {name}"), reps / 2, |k| {
+            let s = &states[k & 1023];
+            black_box(hydroarm::forward_dynamics(arm, &mut data, s, s, s, None).unwrap());
+        });
+    }
+}
