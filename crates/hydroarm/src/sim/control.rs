@@ -89,6 +89,9 @@ impl Actuator {
     /// Friction torque opposing the motion, `b q̇ + τ_c tanh(q̇ / v_c)`, N m.
     #[inline]
     pub fn friction(&self, qd: f64) -> f64 {
+        if self.coulomb == 0.0 {
+            return self.viscous * qd;
+        }
         self.viscous * qd + self.coulomb * (qd / self.coulomb_velocity).tanh()
     }
 

@@ -18,13 +18,13 @@ impl Rk4 {
         Rk4 { k: std::array::from_fn(|_| vec![0.0; m]), tmp: vec![0.0; m] }
     }
 
-    /// One step of size `h`, in place:
-    /// `y += h/6 (k1 + 2 k2 + 2 k3 + k4)`, `k1 = f(y)`, `k2 = f(y + h/2 k1)`,
+    /// One step of size `h`, in place, given `f0 = f(y)` (the caller has it from recording
+    /// the sample): `y += h/6 (k1 + 2 k2 + 2 k3 + k4)`, `k1 = f0`, `k2 = f(y + h/2 k1)`,
     /// `k3 = f(y + h/2 k2)`, `k4 = f(y + h k3)`.
-    pub fn step(&mut self, f: &mut impl Rhs, y: &mut [f64], h: f64) {
+    pub fn step(&mut self, f: &mut impl Rhs, y: &mut [f64], f0: &[f64], h: f64) {
         let [k1, k2, k3, k4] = &mut self.k;
         let tmp = &mut self.tmp;
-        f.eval(y, k1);
+        k1.copy_from_slice(f0);
         for j in 0..y.len() {
             tmp[j] = y[j] + 0.5 * h * k1[j];
         }
@@ -99,13 +99,16 @@ impl Dopri5 {
         }
     }
 
-    /// Integrate `y` from `t0` to `t1` (the right-hand side fixed over the interval), calling
-    /// `sample(t, y)` at each of `samples` (increasing, in `(t0, t1]`) from the dense output.
-    /// Returns `Err(t)` with the time reached if the state stops being finite.
+    /// Integrate `y` from `t0` to `t1` (the right-hand side fixed over the interval), given
+    /// `f0 = f(y)`, calling `sample(t, y)` at each of `samples` (increasing, in `(t0, t1]`)
+    /// from the dense output. Returns `Err(t)` with the time reached if the state stops being
+    /// finite.
+    #[allow(clippy::too_many_arguments)]
     pub fn advance(
         &mut self,
         f: &mut impl Rhs,
         y: &mut [f64],
+        f0: &[f64],
         t0: f64,
         t1: f64,
         samples: &[f64],
@@ -115,7 +118,7 @@ impl Dopri5 {
         let mut t = t0;
         let mut next = 0;
         // FSAL: k1 of the first step is f(y0); afterwards the last stage of the previous step
-        f.eval(y, &mut self.k[0]);
+        self.k[0].copy_from_slice(f0);
         while t < t1 {
             let last = self.h >= t1 - t;
             let h = if last { t1 - t } else { self.h };

@@ -367,6 +367,8 @@ pub fn simulate(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn F
     let mut demand = vec![0.0; n];
     let report_every = (samples / 100).max(1);
     let mut sample_times = Vec::with_capacity(ticks);
+    // f(y) under the held command at the last recorded sample: the first stage of the next step
+    let mut f0 = vec![0.0; 2 * n];
     let mut k = 0;
     loop {
         // the tick at t_k: demand from the state and the reference, then the drives' limits
@@ -384,7 +386,7 @@ pub fn simulate(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn F
                 message: format!("the torque of joint {} '{}' is not finite", i + 1, model.joints[i].name),
             });
         }
-        record(model, sim, &mut plant, &mut out, t, &y, (&qr, &qdr, &qddr))?;
+        record(model, sim, &mut plant, &mut out, t, &y, (&qr, &qdr, &qddr), &mut f0)?;
         if k + 1 >= samples {
             break;
         }
@@ -393,15 +395,16 @@ pub fn simulate(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn F
         match dopri.as_mut() {
             None => {
                 for j in k..last {
-                    rk4.step(&mut plant, &mut y, sim.dt);
+                    rk4.step(&mut plant, &mut y, &f0, sim.dt);
                     out.steps += 1;
                     let tj = (j + 1) as f64 * sim.dt;
                     if let Some(e) = non_finite(model, tj, &y) {
                         return Err(e);
                     }
                     if j + 1 < last {
+                        // (not at the interval's end: the next tick records it, with its new command)
                         sim.reference.eval(tj, &mut qr, &mut qdr, &mut qddr);
-                        record(model, sim, &mut plant, &mut out, tj, &y, (&qr, &qdr, &qddr))?;
+                        record(model, sim, &mut plant, &mut out, tj, &y, (&qr, &qdr, &qddr), &mut f0)?;
                     }
                 }
             }
@@ -411,7 +414,7 @@ pub fn simulate(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn F
                 let (t0, t1) = (t, last as f64 * sim.dt);
                 let mut pending: Vec<(f64, Vec<f64>)> = Vec::new();
                 let before = dp.accepted;
-                dp.advance(&mut plant, &mut y, t0, t1, &sample_times, |ts, ys| pending.push((ts, ys.to_vec())))
+                dp.advance(&mut plant, &mut y, &f0, t0, t1, &sample_times, |ts, ys| pending.push((ts, ys.to_vec())))
                     .map_err(|tf| diverged(model, tf, &y))?;
                 out.steps += dp.accepted - before;
                 out.rejected = dp.rejected;
@@ -420,7 +423,7 @@ pub fn simulate(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn F
                         return Err(e);
                     }
                     sim.reference.eval(*ts, &mut qr, &mut qdr, &mut qddr);
-                    record(model, sim, &mut plant, &mut out, *ts, ys, (&qr, &qdr, &qddr))?;
+                    record(model, sim, &mut plant, &mut out, *ts, ys, (&qr, &qdr, &qddr), &mut f0)?;
                 }
                 if let Some(e) = non_finite(model, t1, &y) {
                     return Err(e);
@@ -446,7 +449,9 @@ fn diverged(model: &Model, t: f64, y: &[f64]) -> Error {
     })
 }
 
-/// Append one sample: state, held torque, reference, and the plant's `q̈` and breakdown.
+/// Append one sample: state, held torque, reference, and the plant's `q̈` and breakdown;
+/// `dy` gets `f(y)`, the plant's derivative under the held command.
+#[allow(clippy::too_many_arguments)]
 fn record(
     model: &Model,
     sim: &Simulation,
@@ -455,11 +460,11 @@ fn record(
     t: f64,
     y: &[f64],
     (qr, qdr, qddr): (&[f64], &[f64], &[f64]),
+    dy: &mut [f64],
 ) -> Result<()> {
     let n = model.nv();
     let (q, qd) = y.split_at(n);
-    let mut dy = vec![0.0; 2 * n];
-    plant.eval(y, &mut dy);
+    plant.eval(y, dy);
     let qdd = &dy[n..];
     out.t.push(t);
     out.q.extend_from_slice(q);
