@@ -17,7 +17,7 @@ import sympy as sp
 from ._model import ExactArm, cylinder_added_mass, rigid_inertia
 from sympy.external.gmpy import MPQ
 
-from ._trig import COS, SIN, Trig, cross, dot, matTvec, matvec, vec_add, vec_sub
+from ._trig import COS, SIN, Context, Trig, cross, dot, matTvec, matvec, vec_add, vec_sub
 
 
 class Algebra:
@@ -54,8 +54,12 @@ class Algebra:
         self.gen_values += list(qdd)
         self.gamma_gen = len(self.gen_values)
         self.gen_values.append(sp.Symbol("gamma"))
-        self.na = len(self.angle_values)
-        self.np = len(self.gen_values)
+        squares = {
+            self.gen_index[c]: MPQ(int(c.base.p), int(c.base.q))
+            for c in self.constants
+            if c.is_Pow and c.base.is_Rational and c.exp == sp.Rational(1, 2)
+        }
+        self.ctx = Context(len(self.angle_values), len(self.gen_values), squares)
 
     # -- scanning SymPy constants for atoms ---------------------------------------------
     def _scan(self, expr, consts) -> None:
@@ -81,13 +85,13 @@ class Algebra:
 
     # -- SymPy constant -> Trig ----------------------------------------------------------
     def const(self, c) -> Trig:
-        return Trig.const(c, self.na, self.np)
+        return Trig.const(c, self.ctx)
 
     def gen(self, j: int) -> Trig:
-        return Trig.gen(j, self.na, self.np)
+        return Trig.gen(j, self.ctx)
 
     def angle_trig(self, kind: int, a: int) -> Trig:
-        return Trig.trig(kind, a, self.na, self.np)
+        return Trig.trig(kind, a, self.ctx)
 
     def to_trig(self, expr) -> Trig:
         expr = sp.sympify(expr)

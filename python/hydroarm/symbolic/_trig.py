@@ -36,36 +36,48 @@ def _canon(kind: int, k: tuple, c):
     return kind, k, c
 
 
-class Trig:
-    """A trigonometric polynomial over ``na`` angles and ``np`` polynomial generators."""
+class Context:
+    """The shape of a :class:`Trig`: ``na`` angles, ``np`` polynomial generators, and
+    ``squares``: ``{j: r}`` for the generators that are square roots (``x_j^2 = r``, a
+    rational), which products reduce at once, so ``sqrt(2)^2`` *is* ``2``."""
 
-    __slots__ = ("t", "na", "np")
+    __slots__ = ("na", "np", "squares")
 
-    def __init__(self, terms: dict, na: int, np_: int):
-        self.t = terms
+    def __init__(self, na: int, np_: int, squares: dict):
         self.na = na
         self.np = np_
+        self.squares = {j: (r if isinstance(r, MPQ) else MPQ(r)) for j, r in squares.items()}
+
+
+class Trig:
+    """A trigonometric polynomial over the angles and generators of a :class:`Context`."""
+
+    __slots__ = ("t", "ctx")
+
+    def __init__(self, terms: dict, ctx: Context):
+        self.t = terms
+        self.ctx = ctx
 
     # -- constructors -------------------------------------------------------------------
     @classmethod
-    def const(cls, c, na: int, np_: int) -> "Trig":
+    def const(cls, c, ctx: Context) -> "Trig":
         c = c if isinstance(c, MPQ) else MPQ(c)
-        return cls({(COS, (0,) * na, (0,) * np_): c} if c else {}, na, np_)
+        return cls({(COS, (0,) * ctx.na, (0,) * ctx.np): c} if c else {}, ctx)
 
     @classmethod
-    def gen(cls, j: int, na: int, np_: int) -> "Trig":
-        e = [0] * np_
+    def gen(cls, j: int, ctx: Context) -> "Trig":
+        e = [0] * ctx.np
         e[j] = 1
-        return cls({(COS, (0,) * na, tuple(e)): MPQ(1)}, na, np_)
+        return cls({(COS, (0,) * ctx.na, tuple(e)): MPQ(1)}, ctx)
 
     @classmethod
-    def trig(cls, kind: int, i: int, na: int, np_: int) -> "Trig":
-        k = [0] * na
+    def trig(cls, kind: int, i: int, ctx: Context) -> "Trig":
+        k = [0] * ctx.na
         k[i] = 1
-        return cls({(kind, tuple(k), (0,) * np_): MPQ(1)}, na, np_)
+        return cls({(kind, tuple(k), (0,) * ctx.np): MPQ(1)}, ctx)
 
     def zero(self) -> "Trig":
-        return Trig({}, self.na, self.np)
+        return Trig({}, self.ctx)
 
     # -- arithmetic ---------------------------------------------------------------------
     def __bool__(self) -> bool:
@@ -87,10 +99,10 @@ class Trig:
                     out[key] = v
                 else:
                     del out[key]
-        return Trig(out, self.na, self.np)
+        return Trig(out, self.ctx)
 
     def __neg__(self) -> "Trig":
-        return Trig({k: -c for k, c in self.t.items()}, self.na, self.np)
+        return Trig({k: -c for k, c in self.t.items()}, self.ctx)
 
     def __sub__(self, other: "Trig") -> "Trig":
         return self + (-other)
@@ -99,7 +111,7 @@ class Trig:
         c = c if isinstance(c, MPQ) else MPQ(c)
         if not c:
             return self.zero()
-        return Trig({k: v * c for k, v in self.t.items()}, self.na, self.np)
+        return Trig({k: v * c for k, v in self.t.items()}, self.ctx)
 
     def __mul__(self, other: "Trig") -> "Trig":
         a, b = self.t, other.t
@@ -124,10 +136,16 @@ class Trig:
                 else:
                     del out[key]
 
+        squares = self.ctx.squares
         for (kb, fb, eb), cb in b.items():
             pure_b = kb == COS and not any(fb)
             for (ka, fa, ea), ca in a.items():
                 e = tuple(x + y for x, y in zip(ea, eb))
+                if squares:
+                    for j, r in squares.items():
+                        if e[j] > 1:
+                            e = e[:j] + (e[j] - 2,) + e[j + 1 :]
+                            ca = ca * r
                 if pure_b:
                     key = (ka, fa, e)
                     v = out.get(key, 0) + ca * cb
@@ -159,7 +177,7 @@ class Trig:
                 else:  # cos a sin b
                     acc(SIN, s, e, c)
                     acc(SIN, d, e, -c)
-        return Trig(out, self.na, self.np)
+        return Trig(out, self.ctx)
 
     # -- calculus and structure ---------------------------------------------------------
     def diff_angle(self, i: int) -> "Trig":
@@ -171,7 +189,7 @@ class Trig:
                     out[(SIN, k, e)] = -c * k[i]
                 else:
                     out[(COS, k, e)] = c * k[i]
-        return Trig(out, self.na, self.np)
+        return Trig(out, self.ctx)
 
     def diff_gen(self, j: int) -> "Trig":
         """``d/d x_j``."""
@@ -181,7 +199,7 @@ class Trig:
                 e2 = list(e)
                 e2[j] -= 1
                 out[(kind, k, tuple(e2))] = c * e[j]
-        return Trig(out, self.na, self.np)
+        return Trig(out, self.ctx)
 
     def split_gen(self, j: int) -> dict:
         """``{power of x_j: the coefficient Trig without x_j}``."""
@@ -191,7 +209,7 @@ class Trig:
             p = e2[j]
             e2[j] = 0
             out.setdefault(p, {})[(kind, k, tuple(e2))] = c
-        return {p: Trig(t, self.na, self.np) for p, t in out.items()}
+        return {p: Trig(t, self.ctx) for p, t in out.items()}
 
     def subs_gen(self, j: int, value) -> "Trig":
         """Set generator ``x_j`` to a rational value."""
