@@ -66,31 +66,30 @@ sys.path.insert(0, str(ROOT / "tests"))
 from arms import ArmSpec, pinocchio_model, random_arm  # noqa: E402
 
 
-def rnea_flops(revolute: int, prismatic: int = 0) -> int:
-    """Floating-point operations (add, multiply) of one dry RNEA state, counted from the code
-    (``rnea_unchecked`` with ``Terms::ALL`` and no fluid, nalgebra's dense 3x3 and 6x6
-    products: a 3x3 product is 45, a 3x3 matrix-vector product 15, a 6x6 one 66, a cross
-    product 9). Sines and cosines (one ``sin_cos`` per revolute joint) are not counted.
+def rnea_flops(n: int) -> int:
+    """Floating-point operations (adds and multiplies) of one dry RNEA state of an arm of ``n``
+    revolute joints in modified D-H rows, counted from the code (``rnea_unchecked`` with
+    ``Terms::ALL``, no fluid; joints about their own z with a translation after the motion,
+    as every such row is; the engine at commit 6546c1e). A 3x3 matrix-vector product is 15,
+    a cross product 9, a motion or force transform 42, a product with the compact rigid
+    inertia 42. The ``sin_cos`` of each joint is not counted.
 
-    Per joint:
+    ===================================================  =====
+    block, per joint                                     flops
+    ===================================================  =====
+    ``placement``: ``q + offset``, ``pre.r · Rz``, ``R p``  1 + 18 + 18
+    ``v = X v + S q̇``                                    42 + 6
+    ``a = X a + S q̈ + v ×m S q̇``                        42 + 6 + 4 + 6
+    ``g = Rᵀ g``                                          15
+    ``bias_force``: ``v ×* (I v)``, weight wrench         42 + 30 + 6, 12 + 6
+    ``f += I a``                                         42 + 6
+    backward: ``τ = f_z``, ``f_parent += Xᵀ f``           0 + 42 + 6 (no add at the base)
+    ===================================================  =====
 
-    ====================================================  =====================
-    block                                                 flops
-    ====================================================  =====================
-    ``placement``: Rodrigues ``1 + s K + (1-c) K²``        82 (revolute), 3 (prismatic)
-    ``placement``: ``pre · J · post`` (two compositions)  126, plus 1 for ``q + offset``
-    ``v = X v + S q̇``                                     54
-    ``a = X a + S q̈ + v ×m S q̇``                         90
-    ``g = Rᵀ g``, ``c = X c``                              15 + 42
-    ``bias_force``: ``v ×* (I v)``, weight wrench          102 + 18
-    ``f += I a``                                          72
-    backward: ``τ = Sᵀ f``, ``f_parent += Xᵀ f``           11 + 42 + 6
-    ====================================================  =====================
-
-    Total 661 per revolute joint, 582 per prismatic joint.
+    Total ``350 n - 6``.
     """
-    common = 1 + 126 + 54 + 90 + 15 + 42 + 102 + 18 + 72 + 11 + 42 + 6
-    return revolute * (common + 82) + prismatic * (common + 3)
+    per_joint = (1 + 18 + 18) + (42 + 6) + (42 + 6 + 4 + 6) + 15 + (42 + 30 + 6 + 12 + 6) + (42 + 6) + (42 + 6)
+    return per_joint * n - 6
 
 
 def race(contenders: dict, repeat: int) -> dict:
@@ -258,8 +257,14 @@ def machine() -> dict:
     """The machine and versions, for the report."""
     lscpu = subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines()
     keep = ("Model name", "CPU(s):", "Thread(s) per core", "L1d", "L2", "L3")
+    git = ["git", "-C", str(ROOT)]
+    commit = subprocess.run(git + ["rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    timed = ["crates/hydroarm/src/algo", "crates/hydroarm/src/hydro", "crates/hydroarm/src/spatial.rs",
+             "crates/hydroarm/src/model.rs", "crates/hydroarm-py/src"]
+    dirty = subprocess.run(git + ["status", "--porcelain", *timed], capture_output=True, text=True).stdout.strip()
     return {
-        "cpu": [line.strip() for line in lscpu if line.strip().startswith(keep)],
+        "cpu": [" ".join(line.split()) for line in lscpu if line.strip().startswith(keep)],
+        "commit": commit + (" (timed sources modified since)" if dirty else ""),
         "python": platform.python_version(),
         "hydroarm": getattr(ha, "__version__", "?"),
         "pinocchio": pin.__version__,
@@ -273,7 +278,11 @@ def report(res: dict) -> str:
     one, b, two = lin["one_state_ns"], lin["batch_ns"], lin["batch_two_threads_ns"]
     flops = rnea_flops(3)
     m = res["machine"]
-    lines = ["Machine: " + "; ".join(m["cpu"]), f"Python {m['python']}, hydroarm {m['hydroarm']}, Pinocchio {m['pinocchio']}, NumPy {m['numpy']}.", ""]
+    lines = [
+        "Machine: " + "; ".join(m["cpu"]) + ".",
+        f"Python {m['python']}, hydroarm {m['hydroarm']} at {m['commit']}, Pinocchio {m['pinocchio']}, NumPy {m['numpy']}.",
+        "",
+    ]
     lines += [
         f"One state from Python, `lin2010` (best of {res['repeat']}):",
         "",
@@ -319,7 +328,9 @@ def report(res: dict) -> str:
     lines += [
         "",
         f"Log-log slopes from n = 12 to 48 (hydroarm batch): RNEA {slopes['rnea']:.2f}, CRBA {slopes['crba']:.2f}, "
-        f"ABA {slopes['aba']:.2f}. RNEA per joint: " + ", ".join(f"{t:.0f}" for t in per_joint) + " ns.",
+        f"ABA {slopes['aba']:.2f}. RNEA per joint: " + ", ".join(f"{t:.0f}" for t in per_joint) + " ns; "
+        + ", ".join(f"{rnea_flops(n) / sc[n]['rnea']['hydroarm_batch']:.1f}" for n in sizes)
+        + " GFLOP/s (`rnea_flops(n)` per state).",
     ]
     return "\n".join(lines)
 
