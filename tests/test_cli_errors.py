@@ -164,3 +164,85 @@ def test_atomic_write_keeps_the_old_file_when_a_rewrite_fails(tmp_path):
     assert target.read_text() == "old\n"
     assert os.listdir(tmp_path) == ["out.csv"]
 
+
+
+# --- simulation inputs: the same care (where `hydroarm simulate` and `ha.simulate` exist) ---
+
+CSV_FAULTS = [
+    ("missing-column", "t,shoulder,elbow\n0,0,0\n1,0.1,0.1\n", ["missing column 'wrist'"]),
+    ("time-not-increasing", "t,q1,q2,q3\n0,0,0,0\n1,0.1,0.1,0.1\n0.5,0,0,0\n", [":4: ", "increase strictly"]),
+    ("not-a-number", "t,q1,q2,q3\n0,0,0,0\n1,x,0.1,0.1\n", [":3: ", "expected 4 numbers"]),
+    ("one-row", "t,q1,q2,q3\n0,0,0,0\n", ["at least 2 waypoints"]),
+    ("empty", "", ["empty file"]),
+]
+
+
+@pytest.mark.parametrize("text, words", [c[1:] for c in CSV_FAULTS], ids=[c[0] for c in CSV_FAULTS])
+def test_simulate_refuses_a_bad_trajectory_csv_and_writes_nothing(tmp_path, capsys, text, words):
+    if not available("simulate"):
+        pytest.skip("`hydroarm simulate` is not in this build yet")
+    csv_path = tmp_path / "trajectory.csv"
+    csv_path.write_text(text)
+    rc, out, err = run_in_process(capsys, "simulate", "lin2010", "--trajectory", str(csv_path), "--out", str(tmp_path / "out"))
+    assert rc == 2
+    assert err.count("\n") == 1 and err.startswith(f"hydroarm: error: {csv_path}"), err
+    for w in words:
+        assert w in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["trajectory.csv"]
+
+
+OPTION_FAULTS = [
+    ("negative-duration", ["--duration", "-1"], "--duration"),
+    ("zero-step", ["--dt", "0"], "--dt"),
+    ("nan-step", ["--dt", "nan"], "--dt"),
+    ("negative-rate", ["--rate", "-3"], "--rate"),
+    ("missing-trajectory-file", ["--trajectory", "no-such.csv"], "cannot read"),
+]
+
+
+@pytest.mark.parametrize("args, words", [c[1:] for c in OPTION_FAULTS], ids=[c[0] for c in OPTION_FAULTS])
+def test_simulate_refuses_bad_options_and_writes_nothing(tmp_path, capsys, args, words):
+    if not available("simulate"):
+        pytest.skip("`hydroarm simulate` is not in this build yet")
+    rc, out, err = run_in_process(capsys, "simulate", "lin2010", *args, "--out", str(tmp_path / "out"))
+    assert rc == 2
+    assert err.count("\n") == 1 and err.startswith("hydroarm: error: ") and words in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_run_that_fails_midway_leaves_no_output(tmp_path):
+    if not available("simulate"):
+        pytest.skip("`hydroarm simulate` is not in this build yet")
+    # loop gains far beyond what RK4 at dt = 10 ms can integrate: the state blows up
+    r = hydroarm("simulate", "lin2010", "--bandwidth", "2000", "--dt", "0.01", "--duration", "2", "--no-plots",
+                 "--out", str(tmp_path / "out"))
+    assert r.returncode in (1, 2), r.stderr
+    assert len(r.stderr.splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+SIMULATE_FAULTS = [
+    ("negative-duration", dict(duration=-1.0), "duration: must be positive"),
+    ("zero-step", dict(dt=0.0), "dt: must be positive"),
+    ("nan-step", dict(dt=float("nan")), "dt: must be positive"),
+    ("amplitudes-for-two-joints", dict(reference={"kind": "sine", "amplitude": [0.1, 0.2], "frequency": 0.2}),
+     "reference.amplitude: expected 3 values"),
+    ("initial-state-shape", dict(initial_q=[0.0, 0.0]), "initial_q: expected shape (3,)"),
+    ("waypoint-times-not-increasing", dict(reference={"kind": "waypoints", "t": [0.0, 1.0, 0.5], "q": [[0.0] * 3] * 3}),
+     "reference.t: times must increase strictly"),
+    ("waypoint-rows-short", dict(reference={"kind": "waypoints", "t": [0.0, 1.0], "q": [[0.0] * 2] * 2}), "reference.q: "),
+    ("unknown-controller", dict(controller="lqr"), 'controller.kind: unknown value "lqr"'),
+    ("negative-gain", dict(controller={"kind": "pd_feedforward", "kp": -1.0}), "controller.kp: "),
+]
+
+
+@pytest.mark.parametrize("kwargs, words", [c[1:] for c in SIMULATE_FAULTS], ids=[c[0] for c in SIMULATE_FAULTS])
+def test_ha_simulate_refuses_bad_inputs_naming_the_field(kwargs, words):
+    import hydroarm as ha
+
+    if not hasattr(ha, "simulate"):
+        pytest.skip("ha.simulate is not in this build yet")
+    arm = ha.load("lin2010")
+    with pytest.raises(ValueError) as e:
+        ha.simulate(arm, **{"duration": 0.01, **kwargs})
+    assert words in str(e.value) and "\n" not in str(e.value), str(e.value)
