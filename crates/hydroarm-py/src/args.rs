@@ -47,12 +47,15 @@ pub fn as_f64_array<'py>(py: Python<'py>, name: &str, obj: &Bound<'py, PyAny>) -
     Ok(arr.downcast::<PyArrayDyn<f64>>()?.clone())
 }
 
+/// The array's values in row-major order (a copy).
 fn flat(a: &Bound<'_, PyArrayDyn<f64>>) -> PyResult<Vec<f64>> {
-    let ro = a.readonly();
-    Ok(match ro.as_slice() {
-        Ok(s) => s.to_vec(),
-        Err(_) => ro.as_array().iter().copied().collect(),
-    })
+    if a.is_c_contiguous() {
+        // SAFETY: the values are copied at once while this thread holds the GIL, so no
+        // other code can write the array meanwhile; this skips numpy's borrow tracking,
+        // which costs more than the whole recursion for one small state.
+        return Ok(unsafe { a.as_slice() }.map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?.to_vec());
+    }
+    Ok(a.readonly().as_array().iter().copied().collect())
 }
 
 /// States `(n,)` or `(N, n)`, all of the same shape as the first.

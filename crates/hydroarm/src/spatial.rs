@@ -62,6 +62,21 @@ pub fn cross_force(v: &Vec6, f: &Vec6) -> Vec6 {
     join(&(w.cross(&n) + vl.cross(&fl)), &w.cross(&fl))
 }
 
+/// `m v` for a 6×6 matrix, as a sum of its columns (contiguous in nalgebra's column-major
+/// storage): the form the compiler vectorises, several times faster than the generic product.
+#[inline(always)]
+pub fn mul6(m: &Mat6, v: &Vec6) -> Vec6 {
+    let a = m.as_slice();
+    let mut out = [0.0; 6];
+    for j in 0..6 {
+        let vj = v[j];
+        for i in 0..6 {
+            out[i] += a[6 * j + i] * vj;
+        }
+    }
+    Vec6::from(out)
+}
+
 /// Rigid-body spatial inertia about the frame origin, from mass `m`, centre of mass `c` and
 /// the inertia tensor `ic` about the centre of mass (all in the same frame):
 /// `I = [Ic + m [c]× [c]×ᵀ, m [c]×; m [c]×ᵀ, m 1]`.
@@ -266,6 +281,13 @@ mod tests {
         let f = Vec6::new(0.3, 0.1, -0.7, 2.0, -1.0, 0.4);
         assert!((cross_motion(&v, &m).dot(&f) + m.dot(&cross_force(&v, &f))).abs() < 1e-14);
         assert!(v.dot(&cross_force(&v, &f)).abs() < 1e-14);
+    }
+
+    #[test]
+    fn mul6_is_the_matrix_product() {
+        let m = Mat6::from_fn(|r, c| (r * 6 + c) as f64 * 0.1 - 1.0);
+        let v = Vec6::new(0.2, 0.5, -0.1, 0.3, -0.8, 0.6);
+        assert!((mul6(&m, &v) - m * v).norm() < 1e-14);
     }
 
     #[test]

@@ -10,7 +10,7 @@ use super::check_len;
 use crate::error::{Error, Result};
 use crate::hydro::cylinder_drag;
 use crate::model::{weight_wrench, Data, Model};
-use crate::spatial::{cross_force, cross_motion, join, Vec3, Vec6};
+use crate::spatial::{cross_force, cross_motion, join, mul6, Vec3, Vec6};
 
 /// Which parts of the dynamics a recursion includes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -53,8 +53,8 @@ pub(crate) fn bias_force(
             let vr = v - c;
             if terms.velocity {
                 p += cross_force(v, &body.rigid_body.mul(v))
-                    + body.added * cross_motion(v, c)
-                    + cross_force(&vr, &(body.added * vr));
+                    + mul6(&body.added, &cross_motion(v, c))
+                    + cross_force(&vr, &mul6(&body.added, &vr));
             }
             vr
         }
@@ -62,7 +62,7 @@ pub(crate) fn bias_force(
             if terms.velocity {
                 let mut h = body.rigid_body.mul(v);
                 if body.wet {
-                    h += body.added * v;
+                    h += mul6(&body.added, v);
                 }
                 p += cross_force(v, &h);
             }
@@ -118,7 +118,7 @@ pub(crate) fn rnea_unchecked(
             let body = &model.bodies[i];
             f += body.rigid_body.mul(&a);
             if body.wet {
-                f += body.added * a;
+                f += mul6(&body.added, &a);
             }
         }
         data.x[i] = x;
