@@ -23,7 +23,7 @@ pub const BUILTIN: &[(&str, &str)] = &[("lin2010", include_str!("../../../../exa
 pub fn read_source(name_or_path: &str) -> Result<(String, String)> {
     let p = Path::new(name_or_path);
     if p.exists() || name_or_path.contains('/') || name_or_path.ends_with(".toml") {
-        let file = p.display().to_string();
+        let file = locate::one_line(&p.display().to_string());
         let text = std::fs::read_to_string(p).map_err(|e| Error::Model {
             file: file.clone(),
             line: None,
@@ -36,11 +36,12 @@ pub fn read_source(name_or_path: &str) -> Result<(String, String)> {
         Some((n, text)) => Ok((text.to_string(), format!("<builtin {n}>"))),
         None => {
             let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
+            let hint = locate::nearest(name_or_path, names.iter().copied()).map(|n| format!("; did you mean `{n}`?")).unwrap_or_default();
             Err(Error::Model {
-                file: name_or_path.into(),
+                file: locate::one_line(name_or_path),
                 line: None,
                 field: String::new(),
-                message: format!("no such file, and not a built-in model (built-in: {})", names.join(", ")),
+                message: format!("no such file, and not a built-in model (built-in: {}{hint})", names.join(", ")),
             })
         }
     }

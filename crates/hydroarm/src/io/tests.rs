@@ -188,6 +188,18 @@ fn overflowing_values_are_refused() {
     assert!(m.contains("too large"), "{m}");
 }
 
+#[test]
+fn unreadable_sources_name_the_file() {
+    let e = load("lin2011").unwrap_err().to_string();
+    assert_eq!(e, "lin2011: no such file, and not a built-in model (built-in: lin2010; did you mean `lin2010`?)");
+    let e = load("no/such/arm.toml").unwrap_err().to_string();
+    assert!(e.starts_with("no/such/arm.toml: cannot read: "), "{e}");
+    let dir = std::env::temp_dir();
+    let e = load(dir.to_str().unwrap()).unwrap_err().to_string();
+    assert!(e.contains("cannot read"), "{e}");
+    assert_eq!(load("lin2010").unwrap().nv(), 3);
+}
+
 /// Warnings: `(file:line: field: message)` strings.
 fn warnings(text: &str) -> Vec<String> {
     load_str(text, "arm.toml").expect("loads with warnings").warnings
