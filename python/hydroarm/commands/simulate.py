@@ -119,10 +119,10 @@ def run(args: argparse.Namespace) -> int:
     water_label = {None: None, "seawater": "sea water", "freshwater": "fresh water"}.get(args.fluid, "water")
     if args.fluid is None:
         water_label = "sea water" if water_fluid == ha.SEAWATER else f"water ({water_fluid.density:g} kg/m³)"
-    cases = [("air", arm.with_fluid(None))]
-    if water_fluid is not None:
-        cases.append(("water", arm.with_fluid(water_fluid)))
-
+    # the wet run first: its gains (designed on the wet inertias unless given) drive both
+    # runs, so that air and water differ by the plant alone
+    cases = [("water", arm.with_fluid(water_fluid))] if water_fluid is not None else []
+    cases.append(("air", arm.with_fluid(None)))
     results = {}
     for label, plant in cases:
         bar = _Progress(label)
@@ -130,6 +130,11 @@ def run(args: argparse.Namespace) -> int:
             results[label] = ha.simulate(plant, spec=spec, progress=bar)
         finally:
             bar.close()
+        if len(results) == 1:
+            gains = results[label].gains
+            keep = ("kp", "kd", "ki") if spec["controller"].get("kind") == "pid" else ("kp", "kd")
+            spec["controller"] = {**spec["controller"], **{k: [float(x) for x in gains[k]] for k in keep}}
+    results = dict(sorted(results.items()))
 
     out = Path(args.out or Path("out") / arm.name)
     for label, r in results.items():
