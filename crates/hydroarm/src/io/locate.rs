@@ -93,7 +93,8 @@ fn path_at(value: &Spanned<DeValue<'_>>, offset: usize, path: &str, depth: usize
         DeValue::Table(t) => t
             .iter()
             .filter_map(|(k, v)| {
-                let p = if path.is_empty() { one_line(k.get_ref()) } else { format!("{path}.{}", one_line(k.get_ref())) };
+                let p =
+                    if path.is_empty() { one_line(k.get_ref()) } else { format!("{path}.{}", one_line(k.get_ref())) };
                 let at_key = contains(&k.span(), offset).then(|| (depth + 1, p.clone()));
                 path_at(v, offset, &p, depth + 1).into_iter().chain(at_key).max_by_key(|(d, _)| *d)
             })
@@ -207,7 +208,9 @@ fn reword(raw: &str) -> String {
                 other => other,
             };
             let got = match got.split_once(' ') {
-                Some(("floating", rest)) => format!("the number {}", rest.trim_start_matches("point ").trim_matches('`')),
+                Some(("floating", rest)) => {
+                    format!("the number {}", rest.trim_start_matches("point ").trim_matches('`'))
+                }
                 Some(("integer", n)) => format!("the integer {}", n.trim_matches('`')),
                 Some(("string", s)) => format!("the string {s}"),
                 Some(("boolean", b)) => format!("the boolean {}", b.trim_matches('`')),

@@ -13,7 +13,9 @@ use crate::hydro::{Cylinder, DragCoefficient, Fluid};
 use crate::model::{Joint, JointKind, Link, Model, Payload};
 use crate::spatial::{Mat3, Pose, Vec3};
 
-pub use schema::{CdSpec, CylinderSection, FileSchema, FluidSection, GravitySpec, LinkSection, PayloadSection, ToolSection};
+pub use schema::{
+    CdSpec, CylinderSection, FileSchema, FluidSection, GravitySpec, LinkSection, PayloadSection, ToolSection,
+};
 
 /// Built-in example models, by name: `(name, TOML text)`.
 pub const BUILTIN: &[(&str, &str)] = &[("lin2010", include_str!("../../../../examples/lin2010.toml"))];
@@ -36,7 +38,9 @@ pub fn read_source(name_or_path: &str) -> Result<(String, String)> {
         Some((n, text)) => Ok((text.to_string(), format!("<builtin {n}>"))),
         None => {
             let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
-            let hint = locate::nearest(name_or_path, names.iter().copied()).map(|n| format!("; did you mean `{n}`?")).unwrap_or_default();
+            let hint = locate::nearest(name_or_path, names.iter().copied())
+                .map(|n| format!("; did you mean `{n}`?"))
+                .unwrap_or_default();
             Err(Error::Model {
                 file: locate::one_line(name_or_path),
                 line: None,
@@ -63,6 +67,7 @@ pub fn load_builtin(name: &str) -> Result<Model> {
 /// Every error is one line, `FILE:LINE: FIELD: FAULT` (the line where the file has the field
 /// or its table); every warning in [`Model::warnings`] has the same form.
 pub fn load_str(text: &str, file: &str) -> Result<Model> {
+    let file = &locate::one_line(file);
     let schema: FileSchema = toml::from_str(text).map_err(|e| locate::toml_error(text, file, &e))?;
     let mut warnings = vec![];
     let mut model = build(&schema, &mut warnings).map_err(|e| {
@@ -83,7 +88,12 @@ pub fn load_str(text: &str, file: &str) -> Result<Model> {
     model.warnings = warnings
         .into_iter()
         .map(|w| {
-            let e = Error::Model { file: file.into(), line: locate::field_line(text, &w.field), field: w.field, message: w.message };
+            let e = Error::Model {
+                file: file.into(),
+                line: locate::field_line(text, &w.field),
+                field: w.field,
+                message: w.message,
+            };
             locate::one_line(&e.to_string())
         })
         .collect();
@@ -140,9 +150,10 @@ fn non_negative(field: &str, x: f64) -> Result<f64> {
 /// An angle given in radians (`key`) or degrees (`key_deg`), not both.
 fn angle(prefix: &str, key: &str, rad: Option<f64>, deg: Option<f64>) -> Result<f64> {
     match (rad, deg) {
-        (Some(_), Some(_)) => {
-            err(format!("{prefix}.{key}"), format!("conflicting units: `{key}_deg` is given too (give radians or degrees, not both)"))
-        }
+        (Some(_), Some(_)) => err(
+            format!("{prefix}.{key}"),
+            format!("conflicting units: `{key}_deg` is given too (give radians or degrees, not both)"),
+        ),
         (Some(r), None) => {
             finite(&format!("{prefix}.{key}"), &[r])?;
             Ok(r)
@@ -181,7 +192,9 @@ fn inertia(field: &str, m: [[f64; 3]; 3]) -> Result<Mat3> {
     if e0 > e1 + e2 + tol || e1 > e0 + e2 + tol || e2 > e0 + e1 + tol {
         return err(
             field,
-            format!("principal moments {e0:.4e}, {e1:.4e}, {e2:.4e} break the triangle inequality (no real body has them)"),
+            format!(
+                "principal moments {e0:.4e}, {e1:.4e}, {e2:.4e} break the triangle inequality (no real body has them)"
+            ),
         );
     }
     Ok(i)
@@ -196,12 +209,20 @@ fn joint_kind(field: &str, kind: &Option<String>) -> Result<JointKind> {
 }
 
 /// The placement of a general joint: `origin`, then `rpy` (roll-pitch-yaw, `Rz(y) Ry(p) Rx(r)`).
-fn general_pose(prefix: &str, origin: Option<[f64; 3]>, rpy: Option<[f64; 3]>, rpy_deg: Option<[f64; 3]>) -> Result<Pose> {
+fn general_pose(
+    prefix: &str,
+    origin: Option<[f64; 3]>,
+    rpy: Option<[f64; 3]>,
+    rpy_deg: Option<[f64; 3]>,
+) -> Result<Pose> {
     let o = origin.unwrap_or([0.0; 3]);
     finite(&format!("{prefix}.origin"), &o)?;
     let rpy = match (rpy, rpy_deg) {
         (Some(_), Some(_)) => {
-            return err(format!("{prefix}.rpy"), "conflicting units: `rpy_deg` is given too (give radians or degrees, not both)")
+            return err(
+                format!("{prefix}.rpy"),
+                "conflicting units: `rpy_deg` is given too (give radians or degrees, not both)",
+            )
         }
         (Some(r), None) => {
             finite(&format!("{prefix}.rpy"), &r)?;
@@ -229,22 +250,47 @@ struct RowKeys {
 impl RowKeys {
     fn of_link(l: &LinkSection) -> Self {
         RowKeys::new(
-            [("a", l.a.is_some()), ("alpha", l.alpha.is_some()), ("alpha_deg", l.alpha_deg.is_some()), ("d", l.d.is_some())],
+            [
+                ("a", l.a.is_some()),
+                ("alpha", l.alpha.is_some()),
+                ("alpha_deg", l.alpha_deg.is_some()),
+                ("d", l.d.is_some()),
+            ],
             [("theta", l.theta.is_some()), ("theta_deg", l.theta_deg.is_some())],
-            [("origin", l.origin.is_some()), ("rpy", l.rpy.is_some()), ("rpy_deg", l.rpy_deg.is_some()), ("axis", l.axis.is_some())],
+            [
+                ("origin", l.origin.is_some()),
+                ("rpy", l.rpy.is_some()),
+                ("rpy_deg", l.rpy_deg.is_some()),
+                ("axis", l.axis.is_some()),
+            ],
         )
     }
 
     fn of_tool(t: &ToolSection) -> Self {
         RowKeys::new(
-            [("a", t.a.is_some()), ("alpha", t.alpha.is_some()), ("alpha_deg", t.alpha_deg.is_some()), ("d", t.d.is_some())],
+            [
+                ("a", t.a.is_some()),
+                ("alpha", t.alpha.is_some()),
+                ("alpha_deg", t.alpha_deg.is_some()),
+                ("d", t.d.is_some()),
+            ],
             [("theta", t.theta.is_some()), ("theta_deg", t.theta_deg.is_some())],
-            [("origin", t.origin.is_some()), ("rpy", t.rpy.is_some()), ("rpy_deg", t.rpy_deg.is_some()), ("axis", false)],
+            [
+                ("origin", t.origin.is_some()),
+                ("rpy", t.rpy.is_some()),
+                ("rpy_deg", t.rpy_deg.is_some()),
+                ("axis", false),
+            ],
         )
     }
 
-    fn new(dh: [(&'static str, bool); 4], theta: [(&'static str, bool); 2], general: [(&'static str, bool); 4]) -> Self {
-        let given = |keys: &[(&'static str, bool)]| keys.iter().filter(|(_, g)| *g).map(|(k, _)| *k).collect::<Vec<_>>();
+    fn new(
+        dh: [(&'static str, bool); 4],
+        theta: [(&'static str, bool); 2],
+        general: [(&'static str, bool); 4],
+    ) -> Self {
+        let given =
+            |keys: &[(&'static str, bool)]| keys.iter().filter(|(_, g)| *g).map(|(k, _)| *k).collect::<Vec<_>>();
         RowKeys { dh: [given(&dh), given(&theta)].concat(), general: given(&general) }
     }
 
@@ -265,7 +311,13 @@ impl RowKeys {
 }
 
 /// A D-H row `(a, alpha, d, theta)`, angles in radians.
-fn dh_row(prefix: &str, a: Option<f64>, alpha: (Option<f64>, Option<f64>), d: Option<f64>, theta: (Option<f64>, Option<f64>)) -> Result<[f64; 4]> {
+fn dh_row(
+    prefix: &str,
+    a: Option<f64>,
+    alpha: (Option<f64>, Option<f64>),
+    d: Option<f64>,
+    theta: (Option<f64>, Option<f64>),
+) -> Result<[f64; 4]> {
     let a = a.unwrap_or(0.0);
     let d = d.unwrap_or(0.0);
     finite(&format!("{prefix}.a"), &[a])?;
@@ -317,7 +369,11 @@ fn build_cylinder(field: &str, c: &CylinderSection, warnings: &mut Warnings) -> 
         Some(CdSpec::Value(v)) => {
             let v = non_negative(&format!("{field}.cd"), *v)?;
             if v > 3.0 || (v > 0.0 && v < 0.2) {
-                warn(warnings, format!("{field}.cd"), format!("{v} is outside the range 0.2..3 of a cylinder's drag coefficient"));
+                warn(
+                    warnings,
+                    format!("{field}.cd"),
+                    format!("{v} is outside the range 0.2..3 of a cylinder's drag coefficient"),
+                );
             }
             DragCoefficient::Fixed(v)
         }
@@ -328,11 +384,19 @@ fn build_cylinder(field: &str, c: &CylinderSection, warnings: &mut Warnings) -> 
     };
     let ca = non_negative(&format!("{field}.ca"), c.ca.unwrap_or(Cylinder::DEFAULT_CA))?;
     if ca > 2.0 {
-        warn(warnings, format!("{field}.ca"), format!("{ca} is outside the range 0..2 of a cylinder's added-mass coefficient (potential flow: 1)"));
+        warn(
+            warnings,
+            format!("{field}.ca"),
+            format!("{ca} is outside the range 0..2 of a cylinder's added-mass coefficient (potential flow: 1)"),
+        );
     }
     let cf = non_negative(&format!("{field}.cf"), c.cf.unwrap_or(0.0))?;
     if cf > 0.1 {
-        warn(warnings, format!("{field}.cf"), format!("{cf} is large for a skin-friction coefficient (typically below 0.01)"));
+        warn(
+            warnings,
+            format!("{field}.cf"),
+            format!("{cf} is large for a skin-friction coefficient (typically below 0.01)"),
+        );
     }
     Ok(Cylinder::new(from, to, diameter, cd, ca, cf))
 }
@@ -456,7 +520,9 @@ fn fluid(f: &FluidSection, warnings: &mut Warnings) -> Result<Fluid> {
         None => None,
         Some("seawater") => Some(Fluid::seawater()),
         Some("freshwater") => Some(Fluid::freshwater()),
-        Some(other) => return err("fluid.preset", format!("unknown preset {other:?} (expected \"seawater\" or \"freshwater\")")),
+        Some(other) => {
+            return err("fluid.preset", format!("unknown preset {other:?} (expected \"seawater\" or \"freshwater\")"))
+        }
     };
     let density = match (f.density, base) {
         (Some(d), _) => d,
@@ -465,14 +531,22 @@ fn fluid(f: &FluidSection, warnings: &mut Warnings) -> Result<Fluid> {
     };
     let density = positive("fluid.density", density)?;
     if !(500.0..=2000.0).contains(&density) {
-        warn(warnings, "fluid.density", format!("{density} kg/m³ is not a liquid's density (sea water: 1025); check the units"));
+        warn(
+            warnings,
+            "fluid.density",
+            format!("{density} kg/m³ is not a liquid's density (sea water: 1025); check the units"),
+        );
     }
     let nu = positive(
         "fluid.kinematic_viscosity",
         f.kinematic_viscosity.or(base.map(|b| b.kinematic_viscosity)).unwrap_or(Fluid::seawater().kinematic_viscosity),
     )?;
     if !(1e-7..=1e-3).contains(&nu) {
-        warn(warnings, "fluid.kinematic_viscosity", format!("{nu:e} m²/s is outside 1e-7..1e-3 (water: about 1e-6); check the units"));
+        warn(
+            warnings,
+            "fluid.kinematic_viscosity",
+            format!("{nu:e} m²/s is outside 1e-7..1e-3 (water: about 1e-6); check the units"),
+        );
     }
     let current = f.current.unwrap_or([0.0; 3]);
     finite("fluid.current", &current)?;
@@ -483,9 +557,13 @@ fn fluid(f: &FluidSection, warnings: &mut Warnings) -> Result<Fluid> {
 /// finite inputs can still overflow (a mass of 1e300 kg at 1e10 m).
 fn derived_finite(model: &Model) -> Result<()> {
     for (k, (b, j)) in model.bodies.iter().zip(&model.joints).enumerate() {
-        let numbers = b.inertia.iter().chain(b.net.1.iter()).chain([&b.net.0]).chain(j.pre.p.iter()).chain(j.post.p.iter());
+        let numbers =
+            b.inertia.iter().chain(b.net.1.iter()).chain([&b.net.0]).chain(j.pre.p.iter()).chain(j.post.p.iter());
         if numbers.copied().any(|x| !x.is_finite()) {
-            return err(format!("link[{}]", k + 1), "its values are too large: the link's spatial inertia or placement overflows");
+            return err(
+                format!("link[{}]", k + 1),
+                "its values are too large: the link's spatial inertia or placement overflows",
+            );
         }
     }
     if model.tool.p.iter().chain(model.tool.r.iter()).any(|x| !x.is_finite()) {
@@ -497,7 +575,10 @@ fn derived_finite(model: &Model) -> Result<()> {
 fn build(s: &FileSchema, warnings: &mut Warnings) -> Result<Model> {
     let convention = s.model.convention.as_deref().unwrap_or("mdh");
     if !matches!(convention, "mdh" | "dh" | "general") {
-        return err("model.convention", format!("unknown convention {convention:?} (expected \"mdh\", \"dh\" or \"general\")"));
+        return err(
+            "model.convention",
+            format!("unknown convention {convention:?} (expected \"mdh\", \"dh\" or \"general\")"),
+        );
     }
     if s.link.is_empty() {
         return err("link", "the model has no links (add at least one [[link]] table)");
@@ -518,7 +599,10 @@ fn build(s: &FileSchema, warnings: &mut Warnings) -> Result<Model> {
     for (k, l) in s.link.iter().enumerate() {
         if let Some(name) = &l.name {
             if let Some(first) = s.link[..k].iter().position(|o| o.name.as_ref() == Some(name)) {
-                return err(format!("link[{}].name", k + 1), format!("{name:?} is already the name of link[{}]", first + 1));
+                return err(
+                    format!("link[{}].name", k + 1),
+                    format!("{name:?} is already the name of link[{}]", first + 1),
+                );
             }
         }
         joints.push(build_joint(convention, k + 1, l)?);

@@ -92,8 +92,18 @@ fn missing_required_key() {
 
 #[test]
 fn wrong_type_or_length() {
-    expect(&edited("mass = 2.74", "mass = \"heavy\""), "heavy", "link[1].mass", "expected a number, got the string \"heavy\"");
-    expect(&edited("com = [0.24, 0.0, 0.0]", "com = [0.24, 0.0]"), "com = [0.24, 0.0]", "link[1].com", "length 3, got 2");
+    expect(
+        &edited("mass = 2.74", "mass = \"heavy\""),
+        "heavy",
+        "link[1].mass",
+        "expected a number, got the string \"heavy\"",
+    );
+    expect(
+        &edited("com = [0.24, 0.0, 0.0]", "com = [0.24, 0.0]"),
+        "com = [0.24, 0.0]",
+        "link[1].com",
+        "length 3, got 2",
+    );
     expect(&edited("gravity = 9.8", "gravity = \"down\""), "gravity", "model.gravity", "expected a number");
     expect(&edited("cd = 1.2", "cd = \"high\""), "\"high\"", "link[1].cylinders[1].cd", "expected a number or \"dnv\"");
     let t = edited("[[0.001, 0.0, 0.0], [0.0, 0.0003, 0.0], [0.0, 0.0, 0.001]]", "0.001");
@@ -126,7 +136,12 @@ fn inertia_must_be_physical() {
     expect(&t, "[-0.002", "link[1].inertia", "must be symmetric");
     let t = edited(i1, "[[0.008, -0.003, 0.0], [-0.003, -0.017, 0.0], [0.0, 0.0, 0.022]]");
     expect(&t, "-0.017", "link[1].inertia", "must be positive definite");
-    expect(&edited(i1, "[[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]"), "[[0.0, 0.0", "link[1].inertia", "positive definite");
+    expect(
+        &edited(i1, "[[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]"),
+        "[[0.0, 0.0",
+        "link[1].inertia",
+        "positive definite",
+    );
     let t = edited(i1, "[[0.008, 0.0, 0.0], [0.0, 0.017, 0.0], [0.0, 0.0, 0.03]]");
     expect(&t, "0.03]]", "link[1].inertia", "triangle inequality");
     // a valid tensor given in extreme units still loads (the check works on I / max|I|)
@@ -151,7 +166,12 @@ fn a_row_of_neither_convention() {
     expect(&t, "axis", "link[2].axis", "convention \"general\"");
     let t = edited("convention = \"mdh\"", "convention = \"general\"");
     expect(&t, "a = 0.0", "link[1].a", "D-H conventions");
-    expect(&edited("convention = \"mdh\"", "convention = \"DH\""), "convention", "model.convention", "unknown convention \"DH\"");
+    expect(
+        &edited("convention = \"mdh\"", "convention = \"DH\""),
+        "convention",
+        "model.convention",
+        "unknown convention \"DH\"",
+    );
     expect(&edited("d = 0.21", "d = 0.21\nrpy = [0.0, 0.0, 0.0]"), "rpy", "tool.rpy", "mixes");
     expect(&edited("joint = \"revolute\"", "joint = \"ball\""), "ball", "link[1].joint", "unknown joint type");
 }
@@ -168,7 +188,12 @@ fn fluid_density_must_be_positive() {
 fn conflicting_units() {
     let t = edited("alpha_deg = 90.0", "alpha_deg = 90.0\nalpha = 1.5708");
     expect(&t, "alpha = 1.5708", "link[2].alpha", "conflicting units: `alpha_deg`");
-    expect(&edited("alpha_deg = 0.0\nd = 0.21", "alpha_deg = 0.0\nalpha = 0.0\nd = 0.21"), "alpha = 0.0", "tool.alpha", "conflicting");
+    expect(
+        &edited("alpha_deg = 0.0\nd = 0.21", "alpha_deg = 0.0\nalpha = 0.0\nd = 0.21"),
+        "alpha = 0.0",
+        "tool.alpha",
+        "conflicting",
+    );
 }
 
 #[test]
@@ -259,21 +284,76 @@ impl Rng {
 
 /// Values that break loaders: non-finite, huge, tiny, negative, wrong types and shapes.
 const NASTY: &[&str] = &[
-    "nan", "inf", "-inf", "0", "-0.0", "-1", "1e308", "-1e308", "1e-320", "1e400", "99999999999999999999", "0x7f",
-    "1_000", "\"x\"", "\"dnv\"", "true", "[]", "[1, 2]", "[1, 2, 3]", "[1e308, 1e308, 1e308]", "{}", "[[1, 0, 0], [0, 1, 0], [0, 0, 1]]",
-    "[[0, 0, 0], [0, 0, 0], [0, 0, 0]]", "[[1, 2, 3], [4, 5, 6], [7, 8, 9]]", "1979-05-27", "\"general\"", "\"prismatic\"",
+    "nan",
+    "inf",
+    "-inf",
+    "0",
+    "-0.0",
+    "-1",
+    "1e308",
+    "-1e308",
+    "1e-320",
+    "1e400",
+    "99999999999999999999",
+    "0x7f",
+    "1_000",
+    "\"x\"",
+    "\"dnv\"",
+    "true",
+    "[]",
+    "[1, 2]",
+    "[1, 2, 3]",
+    "[1e308, 1e308, 1e308]",
+    "{}",
+    "[[1, 0, 0], [0, 1, 0], [0, 0, 1]]",
+    "[[0, 0, 0], [0, 0, 0], [0, 0, 0]]",
+    "[[1, 2, 3], [4, 5, 6], [7, 8, 9]]",
+    "1979-05-27",
+    "\"general\"",
+    "\"prismatic\"",
 ];
 
 /// Keys of the schema, to swap one for another.
 const KEYS: &[&str] = &[
-    "name", "convention", "gravity", "density", "kinematic_viscosity", "current", "preset", "joint", "a", "alpha",
-    "alpha_deg", "d", "theta", "theta_deg", "origin", "rpy", "rpy_deg", "axis", "mass", "com", "inertia", "cylinders",
-    "volume", "cob", "from", "to", "diameter", "cd", "ca", "cf", "mas", "x",
+    "name",
+    "convention",
+    "gravity",
+    "density",
+    "kinematic_viscosity",
+    "current",
+    "preset",
+    "joint",
+    "a",
+    "alpha",
+    "alpha_deg",
+    "d",
+    "theta",
+    "theta_deg",
+    "origin",
+    "rpy",
+    "rpy_deg",
+    "axis",
+    "mass",
+    "com",
+    "inertia",
+    "cylinders",
+    "volume",
+    "cob",
+    "from",
+    "to",
+    "diameter",
+    "cd",
+    "ca",
+    "cf",
+    "mas",
+    "x",
 ];
 
-const HEADERS: &[&str] = &["[model]", "[fluid]", "[[link]]", "[link]", "[tool]", "[payload]", "[[tool]]", "[model.x]", ""];
+const HEADERS: &[&str] =
+    &["[model]", "[fluid]", "[[link]]", "[link]", "[tool]", "[payload]", "[[tool]]", "[model.x]", ""];
 
-const CHARS: &[&str] = &["[", "]", "{", "}", "\"", "'", "=", ",", "\n", "#", ".", "-", "é", "\u{0}", "\\", " ", "\t", "1"];
+const CHARS: &[&str] =
+    &["[", "]", "{", "}", "\"", "'", "=", ",", "\n", "#", ".", "-", "é", "\u{0}", "\\", " ", "\t", "1"];
 
 /// Byte offsets of the starts of numbers in `text` (outside comments, roughly).
 fn number_starts(text: &str) -> Vec<(usize, usize)> {
@@ -281,7 +361,8 @@ fn number_starts(text: &str) -> Vec<(usize, usize)> {
     let mut out = vec![];
     let mut i = 0;
     while i < b.len() {
-        let starts = (b[i].is_ascii_digit() || b[i] == b'-') && (i == 0 || !b[i - 1].is_ascii_alphanumeric() && b[i - 1] != b'_');
+        let starts = (b[i].is_ascii_digit() || b[i] == b'-')
+            && (i == 0 || !b[i - 1].is_ascii_alphanumeric() && b[i - 1] != b'_');
         if starts {
             let mut j = i + 1;
             while j < b.len() && (b[j].is_ascii_digit() || matches!(b[j], b'.' | b'e' | b'E' | b'-' | b'+' | b'_')) {
