@@ -80,6 +80,10 @@ FAULTS = [
     ("duplicate-link-name", edit('name = "elbow"', 'name = "shoulder"'), "link[2].name",
      '"shoulder" is already the name of link[1]', ('name = "shoulder"', 2)),
     ("negative-cd", edit("cd = 1.2", "cd = -1.2"), "link[1].cylinders[1].cd", "must not be negative", ("cd = -1.2", 1)),
+    ("simulation-table", edit("amplitude = [0.8, 0.5, 0.8]", "amplitude = [0.8, 0.5]"), "simulation.reference.amplitude",
+     "expected 3 values", ("amplitude = [0.8, 0.5]", 1)),
+    ("simulation-unknown-kind", edit('kind = "sine"', 'kind = "square"'), "simulation.reference.kind",
+     'unknown value "square" (expected "sine", "sines", "quintic", "waypoints")', ('kind = "square"', 1)),
     ("overflow", edit("mass = 2.74\ncom = [0.24, 0.0, 0.0]", "mass = 1e308\ncom = [1e300, 0.0, 0.0]"), "link[1]",
      "too large", ("[[link]]", 1)),
 ]

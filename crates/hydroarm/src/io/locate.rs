@@ -224,6 +224,12 @@ fn reword(raw: &str) -> String {
             return format!("expected {expected}, got {got} elements");
         }
     }
+    if raw.starts_with("unknown variant") {
+        if let Some((bad, allowed)) = backticked(raw).split_first() {
+            let allowed: Vec<String> = allowed.iter().map(|a| format!("{a:?}")).collect();
+            return format!("unknown value {bad:?} (expected {})", allowed.join(", "));
+        }
+    }
     if raw.contains("untagged enum GravitySpec") {
         return "expected a number (m/s², along -z of the base) or an array [gx, gy, gz]".into();
     }
