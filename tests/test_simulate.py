@@ -140,6 +140,12 @@ def test_bad_inputs_name_the_field(arm):
         ha.simulate(arm, reference=sim.Waypoints([0.0, 1.0, 1.0], np.zeros((3, 3))))
     with pytest.raises(ValueError, match="controller.model"):
         ha.simulate(arm, controller=sim.ComputedTorque(model="none"))
+    with pytest.raises(ValueError, match="actuator.rotor_inertia: joint 1: must be non-negative and finite"):
+        ha.simulate(arm, actuator=sim.Actuator(rotor_inertia=[np.inf, 0.0, 0.0]))
+    with pytest.raises(ValueError, match="actuator.torque_limit: joint 2: must be positive"):
+        ha.simulate(arm, actuator=sim.Actuator(torque_limit=[1.0, -1.0, 1.0]))
+    with pytest.raises(ValueError, match="initial_q: expected shape"):
+        ha.simulate(arm, initial_q=[0.0, 0.0])
 
 
 def test_divergence_names_time_and_joint(arm):

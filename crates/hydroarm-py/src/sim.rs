@@ -76,8 +76,9 @@ fn trajectory_dict<'py>(py: Python<'py>, r: &Trajectory) -> PyResult<Bound<'py, 
 /// Run a controlled simulation of `arm` (the plant) as `spec` says — a dict shaped like the
 /// model file's `[simulation]` table (`docs/simulation.md`) — and return a dict of arrays:
 /// `t (N,)`, `q, qd, qdd, tau, q_ref, qd_ref, qdd_ref (N, n)`, `terms` (name → `(N, n)`),
-/// `steps`, `rejected`, `gains` (kp, kd, ki as used) and `period` (the controller's, s). `progress(fraction)` is called about a hundred times along the run (with
-/// the GIL); an exception it raises stops the run and propagates.
+/// `steps`, `rejected`, `gains` (kp, kd, ki as used) and `period` (the controller's, s).
+/// `progress(fraction)` is called about a hundred times along the run (with the GIL); an
+/// exception it raises stops the run and propagates.
 #[pyfunction]
 #[pyo3(signature = (arm, spec, progress = None))]
 fn simulate<'py>(py: Python<'py>, arm: &Arm, spec: &Bound<'py, PyAny>, progress: Option<PyObject>) -> PyResult<Bound<'py, PyDict>> {

@@ -1,5 +1,7 @@
 //! Integrators over one hold interval of the controller, where the right-hand side
 //! `ẏ = f(y)` does not depend on time (the command is held; the reference is not in it).
+// the loops index stages and components as the tableau's sums are written
+#![allow(clippy::needless_range_loop)]
 
 /// A time-invariant right-hand side `ẏ = f(y)`.
 pub(crate) trait Rhs {

@@ -164,24 +164,7 @@ impl Simulation {
         if self.actuators.len() != n {
             return Err(Error::shape("actuator", format!("{n} drives"), format!("{}", self.actuators.len())));
         }
-        for (i, a) in self.actuators.iter().enumerate() {
-            let fields = [
-                ("gear_ratio", a.gear_ratio, true),
-                ("rotor_inertia", a.rotor_inertia, false),
-                ("viscous", a.viscous, false),
-                ("coulomb", a.coulomb, false),
-                ("coulomb_velocity", a.coulomb_velocity, true),
-                ("torque_limit", a.torque_limit, true),
-                ("speed_limit", a.speed_limit, true),
-            ];
-            for (name, x, strict) in fields {
-                let ok = !x.is_nan() && if strict { x > 0.0 } else { x >= 0.0 } && (x.is_finite() || name.ends_with("limit"));
-                if !ok {
-                    let want = if strict { "positive" } else { "non-negative" };
-                    return Err(Error::value(format!("actuator.{name}"), format!("joint {i}: must be {want}, got {x}")));
-                }
-            }
-        }
+        check_actuators(&self.actuators)?;
         match self.integrator {
             Integrator::Rk4 => {}
             Integrator::Dopri5 { rtol, atol } => {
@@ -195,6 +178,32 @@ impl Simulation {
         }
         Ok(())
     }
+}
+
+/// Check the drives' values, naming the field and the joint (counted from 1).
+fn check_actuators(actuators: &[Actuator]) -> Result<()> {
+    for (i, a) in actuators.iter().enumerate() {
+        let fields = [
+            ("gear_ratio", a.gear_ratio, true),
+            ("rotor_inertia", a.rotor_inertia, false),
+            ("viscous", a.viscous, false),
+            ("coulomb", a.coulomb, false),
+            ("coulomb_velocity", a.coulomb_velocity, true),
+            ("torque_limit", a.torque_limit, true),
+            ("speed_limit", a.speed_limit, true),
+        ];
+        for (name, x, strict) in fields {
+            // limits may be infinite (none); everything else finite
+            let sign_ok = if strict { x > 0.0 } else { x >= 0.0 };
+            let ok = sign_ok && (x.is_finite() || name.ends_with("limit"));
+            if !ok {
+                let want = if strict { "positive" } else { "non-negative" };
+                let want = if name.ends_with("limit") { format!("{want} (or inf for none)") } else { format!("{want} and finite") };
+                return Err(Error::value(format!("actuator.{name}"), format!("joint {}: must be {want}, got {x}", i + 1)));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn check_reference(r: &Reference) -> Result<()> {
@@ -272,6 +281,7 @@ struct Plant<'a> {
 }
 
 impl Rhs for Plant<'_> {
+    #[allow(clippy::needless_range_loop)]
     fn eval(&mut self, y: &[f64], dy: &mut [f64]) {
         let n = self.u.len();
         let (q, qd) = y.split_at(n);

@@ -221,6 +221,7 @@ impl SimulationSpec {
                 speed_limit: sl[i],
             })
             .collect();
+        super::check_actuators(&actuators)?;
         let c = self.controller.clone().unwrap_or_default();
         let law = match choose("controller.kind", c.kind.as_deref(), "pd_feedforward", &["pd_feedforward", "computed_torque", "pid"])? {
             "pd_feedforward" => Law::PdFeedforward,
