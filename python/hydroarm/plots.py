@@ -105,17 +105,19 @@ def _title(name: str, i: int) -> str:
     return f"{name.replace('_', ' ').capitalize()} (joint {i + 1})"
 
 
-def torque_air_vs_water(air, water, joints: Sequence[int] | None = None, water_label: str = "sea water"):
-    """Each joint's drive torque (N m) over time, in air (grey, dashed) and in water (blue):
-    one panel per joint, the seed's figures 6–8 side by side."""
-    joints = list(range(len(water.joint_names))) if joints is None else list(joints)
+def torque_air_vs_water(air, water=None, joints: Sequence[int] | None = None, water_label: str = "sea water"):
+    """Each joint's drive torque (N m) over time, in air (grey, dashed) and in water (blue;
+    left out when ``water`` is None): one panel per joint, the seed's figures 6–8 side by side."""
+    joints = list(range(len(air.joint_names))) if joints is None else list(joints)
     fig, axes = _figure(len(joints))
-    a, w = _every(air.t), _every(water.t)
+    a = _every(air.t)
     for ax, i in zip(axes, joints):
         ax.plot(air.t[a], air.tau[a, i], color=AIR, linestyle="--", label="air")
-        ax.plot(water.t[w], water.tau[w, i], color=WATER, label=water_label)
+        if water is not None:
+            w = _every(water.t)
+            ax.plot(water.t[w], water.tau[w, i], color=WATER, label=water_label)
         ax.set_ylabel("torque (N m)")
-        ax.set_title(_title(water.joint_names[i], i), loc="left")
+        ax.set_title(_title(air.joint_names[i], i), loc="left")
     axes[0].legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=2, frameon=False)
     axes[-1].set_xlabel("time (s)")
     return _style(fig)

@@ -147,13 +147,9 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_plots:
         from hydroarm import plots
 
-        if "water" in results:
-            fig = plots.torque_air_vs_water(results["air"], results["water"], water_label=water_label)
-        else:
-            fig = plots.torque_air_vs_water(results["air"], results["air"], water_label="air")
         main = results.get("water", results["air"])
         figures = {
-            "torque": fig,
+            "torque": plots.torque_air_vs_water(results["air"], results.get("water"), water_label=water_label),
             "breakdown": plots.torque_breakdown(main) if main.terms else None,
             "tracking_error": plots.tracking_error({("air" if k == "air" else water_label): v for k, v in results.items()}),
         }
