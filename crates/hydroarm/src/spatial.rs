@@ -236,9 +236,28 @@ impl Pose {
         x
     }
     /// Express a child-frame spatial inertia in the parent frame: `Xᵀ I X`.
+    ///
+    /// With `I = [A B; Bᵀ C]` in 3×3 blocks: turn each block into parent axes
+    /// (`A' = R A Rᵀ`, …), then move the origin from the child's (at `p`) to the parent's:
+    /// `C_p = C'`, `B_p = B' + [p]× C'`, `A_p = A' - B'[p]× + [p]× B'ᵀ - [p]× C' [p]×`.
+    /// About a third of the work of `Xᵀ I X` with 6×6 matrices.
     pub fn inertia_to_parent(&self, i: &Mat6) -> Mat6 {
-        let x = self.motion_matrix();
-        x.transpose() * i * x
+        let r = &self.r;
+        let turn = |m: Mat3| r * m * r.transpose();
+        let a = turn(i.fixed_view::<3, 3>(0, 0).into_owned());
+        let b = r * i.fixed_view::<3, 3>(0, 3) * r.transpose();
+        let c = turn(i.fixed_view::<3, 3>(3, 3).into_owned());
+        let px = skew(&self.p);
+        let pc = px * c;
+        let bp = b + pc;
+        let cross = px * b.transpose();
+        let ap = a + cross + cross.transpose() - pc * px;
+        let mut out = Mat6::zeros();
+        out.fixed_view_mut::<3, 3>(0, 0).copy_from(&ap);
+        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&bp);
+        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&bp.transpose());
+        out.fixed_view_mut::<3, 3>(3, 3).copy_from(&c);
+        out
     }
 }
 
@@ -261,6 +280,16 @@ mod tests {
         let f = Vec6::new(0.3, 0.1, -0.7, 2.0, -1.0, 0.4);
         assert!((x.force_to_parent(&f) - xm.transpose() * f).norm() < 1e-14);
         assert!((x.force_to_child(&x.force_to_parent(&f)) - f).norm() < 1e-14);
+    }
+
+    #[test]
+    fn inertia_transform_is_x_transpose_i_x() {
+        let x = pose();
+        let m = Mat6::from_fn(|r, c| ((r * 7 + c * 3) % 11) as f64 * 0.1 - 0.4);
+        let i = m * m.transpose();
+        let xm = x.motion_matrix();
+        let want = xm.transpose() * i * xm;
+        assert!((x.inertia_to_parent(&i) - want).norm() < 1e-13 * want.norm());
     }
 
     #[test]
