@@ -216,8 +216,9 @@ def test_a_run_that_fails_midway_leaves_no_output(tmp_path):
     # loop gains far beyond what RK4 at dt = 10 ms can integrate: the state blows up
     r = hydroarm("simulate", "lin2010", "--bandwidth", "2000", "--dt", "0.01", "--duration", "2", "--no-plots",
                  "--out", str(tmp_path / "out"))
-    assert r.returncode in (1, 2), r.stderr
+    assert r.returncode == 1, r.stderr
     assert len(r.stderr.splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr
+    assert "simulation failed" in r.stderr and "joint 1 'shoulder'" in r.stderr, r.stderr
     assert list(tmp_path.iterdir()) == []
 
 

@@ -70,6 +70,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("hydroarm: interrupted", file=sys.stderr)
         return 130
+    except BaseException as e:
+        # a panic in the engine (pyo3's PanicException) is a bug, never the user's input
+        if type(e).__name__ != "PanicException":
+            raise
+        print(f"hydroarm: internal error (please report it): {e}", file=sys.stderr)
+        return 70
 
 
 if __name__ == "__main__":

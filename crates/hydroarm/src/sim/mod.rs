@@ -476,6 +476,16 @@ fn record(
     let (q, qd) = y.split_at(n);
     plant.eval(y, dy);
     let qdd = &dy[n..];
+    if let Some(i) = qdd.iter().position(|a| !a.is_finite()) {
+        return Err(Error::Simulation {
+            time: t,
+            message: format!(
+                "the acceleration of joint {} '{}' is no longer finite; the run diverged (gains too high for the step, or dt too large)",
+                i + 1,
+                model.joints[i].name
+            ),
+        });
+    }
     out.t.push(t);
     out.q.extend_from_slice(q);
     out.qd.extend_from_slice(qd);
