@@ -20,6 +20,10 @@ from numpy.typing import ArrayLike, NDArray
 TERM_NAMES: list[str]
 """Names of the parts of :meth:`Arm.torque_terms`, in order."""
 
+BREAKDOWN_NAMES: list[str]
+"""Names of the parts of a simulation's torque breakdown: :data:`TERM_NAMES`, then the drives'
+reflected rotor inertia and friction."""
+
 class ModelError(ValueError):
     """A model file or model that cannot be used: the message names the file, the line, the
     field and the fault."""
@@ -169,3 +173,11 @@ def builtin_models() -> list[str]:
 
 def builtin_source(name: str) -> str:
     """The TOML text of a built-in model."""
+
+def simulate(arm: Arm, spec: dict[str, Any], progress: Any = None) -> dict[str, Any]:
+    """The rollout in the engine, as ``spec`` (a dict shaped like the model file's
+    ``[simulation]`` table, ``docs/simulation.md``) says. Returns ``t`` (N,) in s; ``q, qd,
+    qdd, tau, q_ref, qd_ref, qdd_ref`` (N, n); ``terms`` (name → (N, n), see
+    :data:`BREAKDOWN_NAMES`); ``steps``, ``rejected``, ``gains`` and ``period`` (s).
+    ``progress(fraction)`` is called about a hundred times. Use :func:`hydroarm.simulate`,
+    which builds ``spec`` and wraps the result."""
