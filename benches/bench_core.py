@@ -14,8 +14,9 @@ What it measures (every hydroarm number beside the peer's, measured in the same 
 4. full hydrodynamics (buoyancy, added mass, drag; ``lin2010`` in sea water, still and with a
    current) against the dry recursion, batch throughput on one thread.
 
-Timings are the best of several repeats (the machine is shared; the minimum is the least
-disturbed), in nanoseconds per state. Usage::
+Timings are the best of several interleaved rounds, in nanoseconds per state or call, in
+the process's CPU time on one thread (on a shared machine a preempted call is not charged
+for the wait) and in wall time on two. Usage::
 
     .venv/bin/python benches/bench_core.py [--quick] [--plot docs/img/rnea_scaling.png] [--json FILE]
 
@@ -30,6 +31,7 @@ import os
 import platform
 import subprocess
 import sys
+import time
 import timeit
 from pathlib import Path
 
@@ -42,7 +44,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--threads", type=int, default=1, help="rayon threads for the batches (default 1; the 2-thread row runs in a subprocess)")
     p.add_argument("--states", type=int, default=100_000, help="batch size (default 100000)")
-    p.add_argument("--quick", action="store_true", help="fewer repeats and states, for a smoke run")
+    p.add_argument("--repeat", type=int, default=9, help="rounds; each timing is the best round (default 9)")
+    p.add_argument("--quick", action="store_true", help="3 rounds and fewer states, for a smoke run")
     p.add_argument("--only-batch", action="store_true", help=argparse.SUPPRESS)
     p.add_argument("--plot", type=Path, help="write the scaling figure here (PNG)")
     p.add_argument("--json", type=Path, help="write every number here")
@@ -98,15 +101,26 @@ def race(contenders: dict, repeat: int) -> dict:
     ``contenders`` maps a name to ``(fn, calls, units)``: one timing is ``calls`` calls of
     ``fn`` doing ``units`` units of work each (states of a batch). The contenders run in turn
     within each round, so that a load from elsewhere on the machine falls on all of them.
+    The clock is ``CLOCK`` (see :func:`clock`).
     """
     for fn, _, _ in contenders.values():
         fn()
     best = {name: np.inf for name in contenders}
     for _ in range(repeat):
         for name, (fn, calls, units) in contenders.items():
-            t = timeit.timeit(fn, number=calls) / (calls * units)
+            t = timeit.Timer(fn, timer=CLOCK).timeit(number=calls) / (calls * units)
             best[name] = min(best[name], 1e9 * t)
     return best
+
+
+def clock(threads: int):
+    """The process's CPU time for one thread (the time its threads ran: a process that
+    another one preempts on a shared machine is not charged for the wait, however long the
+    call), the wall clock for more (where the wall time is the point)."""
+    return time.process_time if threads == 1 else time.perf_counter
+
+
+CLOCK = clock(ARGS.threads if ARGS is not None else 1)
 
 
 def states(rng: np.random.Generator, n: int, count: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -166,7 +180,7 @@ def bench_lin2010(count: int, repeat: int) -> dict:
     contenders["part_drag"] = (lambda: wet.drag(bq, bqd), 1, count)
     batch = race(contenders, repeat)
     # rayon reads RAYON_NUM_THREADS once: the 2-thread batches run in a subprocess
-    cmd = [sys.executable, __file__, "--only-batch", "--threads", "2", "--states", str(count)]
+    cmd = [sys.executable, __file__, "--only-batch", "--threads", "2", "--states", str(count), "--repeat", str(repeat)]
     cmd += ["--quick"] if ARGS.quick else []
     two = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
     return {"one_state_ns": one, "batch_ns": batch, "batch_two_threads_ns": two}
@@ -269,7 +283,13 @@ def machine() -> dict:
         "hydroarm": getattr(ha, "__version__", "?"),
         "pinocchio": pin.__version__,
         "numpy": np.__version__,
+        "load_before": load_average(),
     }
+
+
+def load_average() -> str:
+    """The one-minute load average (other work on the machine while the benchmark ran)."""
+    return Path("/proc/loadavg").read_text().split()[0] if Path("/proc/loadavg").exists() else "?"
 
 
 def report(res: dict) -> str:
@@ -281,10 +301,12 @@ def report(res: dict) -> str:
     lines = [
         "Machine: " + "; ".join(m["cpu"]) + ".",
         f"Python {m['python']}, hydroarm {m['hydroarm']} at {m['commit']}, Pinocchio {m['pinocchio']}, NumPy {m['numpy']}.",
+        f"Load average {m['load_before']} before the run, {m['load_after']} after. Times are the best of {res['repeat']} "
+        "interleaved rounds, in process CPU time on one thread and in wall time on two.",
         "",
     ]
     lines += [
-        f"One state from Python, `lin2010` (best of {res['repeat']}):",
+        "One state from Python, `lin2010`:",
         "",
         "| call | ns per call | vs `pin.rnea` |",
         "| --- | ---: | ---: |",
@@ -336,7 +358,7 @@ def report(res: dict) -> str:
 
 
 def main() -> int:
-    repeat = 3 if ARGS.quick else 7
+    repeat = 3 if ARGS.quick else ARGS.repeat
     count = min(ARGS.states, 20_000) if ARGS.quick else ARGS.states
     if ARGS.only_batch:
         print(json.dumps(race(wet_batches(count), repeat)))
@@ -350,6 +372,7 @@ def main() -> int:
         "scaling": bench_scaling(repeat),
     }
     res["lin2010"]["rnea_flops"] = rnea_flops(3)
+    res["machine"]["load_after"] = load_average()
     print(report(res))
     if ARGS.plot:
         plot(res["scaling"], ARGS.plot)
