@@ -1,6 +1,6 @@
 //! Time the engine's recursions on the seed arm, dry and wet, without Python:
 //! `cargo run --release --example bench_rnea`. (The peer comparisons are in `benches/`.)
-//! `BENCH_ONLY=<label prefix>` runs one, `BENCH_REPS=<n>` sets the count: with
+//! `BENCH_ONLY=<label>` runs one, `BENCH_REPS=<n>` sets the count: with
 //! `valgrind --tool=callgrind` that gives instructions per call, repeatable under load.
 
 use std::hint::black_box;
@@ -9,7 +9,7 @@ use std::time::Instant;
 use hydroarm::{io, Data, Fluid, Model, Terms};
 
 fn time<F: FnMut(usize)>(label: &str, reps: usize, mut f: F) {
-    if std::env::var("BENCH_ONLY").is_ok_and(|only| !label.starts_with(&only)) {
+    if std::env::var("BENCH_ONLY").is_ok_and(|only| label != only) {
         return;
     }
     for k in 0..reps / 10 {
