@@ -19,6 +19,7 @@ N m (revolute) or N (prismatic), ``q`` in rad or m. ``docs/symbolic.md`` has the
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import sympy as sp
 from sympy.external.gmpy import MPQ
@@ -65,18 +66,54 @@ class Dynamics:
     D: sp.Matrix
     H: sp.Matrix
     G: sp.Matrix
-    C: sp.Matrix
-    H_current: sp.Matrix
     T_compact: sp.Matrix
     drag_defs: dict
     params: dict
     wet: bool
     joint_types: list
     notes: list = field(default_factory=list)
+    _trig: tuple = field(default=None, repr=False, compare=False)
 
     @property
     def n(self) -> int:
         return len(self.q)
+
+    @cached_property
+    def _christoffel(self):
+        """``(C, H - C qd)`` over the exact algebra, computed on first use."""
+        alg, d_t, h_t = self._trig
+        n = self.n
+        # C_ij = sum_k 1/2 (dD_ij/dq_k + dD_ik/dq_j - dD_jk/dq_i) qd_k
+        dd = [[[alg.diff_q(d_t[i][j], k) for k in range(n)] for j in range(n)] for i in range(n)]
+        half = alg.const(MPQ(1, 2))
+        c_t = [[alg.const(0)] * n for _ in range(n)]
+        for i in range(n):
+            for j in range(n):
+                acc = alg.const(0)
+                for k in range(n):
+                    acc = acc + (dd[i][j][k] + dd[i][k][j] - dd[j][k][i]) * half * alg.gen(alg.qd_gen[k])
+                c_t[i][j] = acc
+        hc_t = []
+        for i in range(n):
+            cq = alg.const(0)
+            for j in range(n):
+                cq = cq + c_t[i][j] * alg.gen(alg.qd_gen[j])
+            hc_t.append(h_t[i] - cq)
+        group = tuple(alg.qd_gen)
+        C = sp.Matrix(n, n, lambda i, j: alg.to_expr(c_t[i][j], group))
+        Hc = sp.Matrix(n, 1, lambda i, _: alg.to_expr(hc_t[i], group))
+        return C, Hc
+
+    @property
+    def C(self) -> sp.Matrix:
+        """The Coriolis matrix from the Christoffel symbols of ``D`` (``Ddot - 2C`` is
+        skew-symmetric); computed on first use."""
+        return self._christoffel[0]
+
+    @property
+    def H_current(self) -> sp.Matrix:
+        """``H - C qd``: what the current adds (zero without one)."""
+        return self._christoffel[1]
 
     @property
     def T(self) -> sp.Matrix:
@@ -138,30 +175,10 @@ def derive(arm, keep=None) -> Dynamics:
             rest = parts.get(0, alg.const(0))
         h_t.append(rest)
 
-    # C_ij = sum_k 1/2 (dD_ij/dq_k + dD_ik/dq_j - dD_jk/dq_i) qd_k
-    dd = [[[alg.diff_q(d_t[i][j], k) for k in range(n)] for j in range(n)] for i in range(n)]
-    c_t = [[alg.const(0)] * n for _ in range(n)]
-    half = alg.const(MPQ(1, 2))
-    for i in range(n):
-        for j in range(n):
-            acc = alg.const(0)
-            for k in range(n):
-                gam = (dd[i][j][k] + dd[i][k][j] - dd[j][k][i]) * half
-                acc = acc + gam * alg.gen(alg.qd_gen[k])
-            c_t[i][j] = acc
-    hc_t = []
-    for i in range(n):
-        cq = alg.const(0)
-        for j in range(n):
-            cq = cq + c_t[i][j] * alg.gen(alg.qd_gen[j])
-        hc_t.append(h_t[i] - cq)
-
     group = tuple(alg.qd_gen)
     D = sp.Matrix(n, n, lambda i, j: alg.to_expr(d_t[i][j]))
     H = sp.Matrix(n, 1, lambda i, _: alg.to_expr(h_t[i], group))
     G = sp.Matrix(n, 1, lambda i, _: alg.to_expr(g_t[i]))
-    C = sp.Matrix(n, n, lambda i, j: alg.to_expr(c_t[i][j], group))
-    Hc = sp.Matrix(n, 1, lambda i, _: alg.to_expr(hc_t[i], group))
     T, defs = _drag(ex, alg, rec, group)
     return Dynamics(
         name=ex.name,
@@ -171,14 +188,13 @@ def derive(arm, keep=None) -> Dynamics:
         D=D,
         H=H,
         G=G,
-        C=C,
-        H_current=Hc,
         T_compact=T,
         drag_defs=defs,
         params=dict(ex.kept),
         wet=ex.density is not None,
         joint_types=[j.kind for j in ex.joints],
         notes=list(ex.notes),
+        _trig=(alg, d_t, h_t),
     )
 
 

@@ -59,6 +59,7 @@ class Algebra:
             for c in self.constants
             if c.is_Pow and c.base.is_Rational and c.exp == sp.Rational(1, 2)
         }
+        self._trig_cache: dict = {}
         self.ctx = Context(len(self.angle_values), len(self.gen_values), squares)
 
     # -- scanning SymPy constants for atoms ---------------------------------------------
@@ -127,17 +128,23 @@ class Algebra:
 
     # -- Trig -> SymPy -------------------------------------------------------------------
     def _trig_expr(self, kind: int, k: tuple):
-        if not any(k):
-            return sp.Integer(1)
-        arg = sp.Add(*[ki * self.angle_values[a] for a, ki in enumerate(k) if ki])
-        return sp.cos(arg) if kind == COS else sp.sin(arg)
+        key = (kind, k)
+        out = self._trig_cache.get(key)
+        if out is None:
+            if not any(k):
+                out = sp.Integer(1)
+            else:
+                arg = sp.Add(*[ki * self.angle_values[a] for a, ki in enumerate(k) if ki])
+                out = sp.cos(arg) if kind == COS else sp.sin(arg)
+            self._trig_cache[key] = out
+        return out
 
     def to_expr(self, t: Trig, group: tuple = ()) -> sp.Expr:
         """``t`` as a SymPy expression, summed over multiple angles, with the monomials of the
         generators in ``group`` (e.g. the joint rates) factored out first."""
         grouped: dict = {}
         gset = set(group)
-        for (kind, k, e), c in t.t.items():
+        for kind, k, e, c in t.terms():
             outer = tuple(e[j] for j in group)
             inner_e = tuple(0 if j in gset else x for j, x in enumerate(e))
             grouped.setdefault(outer, {}).setdefault((kind, k), []).append((inner_e, c))
@@ -145,14 +152,15 @@ class Algebra:
         for outer, trig_terms in grouped.items():
             inner = []
             for (kind, k), coeffs in trig_terms.items():
-                coef = sp.Add(*[sp.Rational(c.numerator, c.denominator) * self._mono(e) for e, c in coeffs])
-                inner.append(coef * self._trig_expr(kind, k))
-            mono = sp.Mul(*[self.gen_values[j] ** p for j, p in zip(group, outer) if p])
-            terms.append(mono * sp.Add(*inner))
+                coef = sp.Add(*[sp.Mul(sp.Rational(int(c.numerator), int(c.denominator)), *self._powers(e)) for e, c in coeffs])
+                trig = self._trig_expr(kind, k)
+                inner.append(coef if trig == 1 else sp.Mul(coef, trig))
+            powers = [self.gen_values[j] ** p for j, p in zip(group, outer) if p]
+            terms.append(sp.Mul(*powers, sp.Add(*inner)))
         return sp.Add(*terms)
 
-    def _mono(self, e):
-        return sp.Mul(*[self.gen_values[j] ** p for j, p in enumerate(e) if p])
+    def _powers(self, e):
+        return [self.gen_values[j] ** p if p > 1 else self.gen_values[j] for j, p in enumerate(e) if p]
 
     def diff_q(self, t: Trig, i: int) -> Trig:
         """``d t / d q_i``."""

@@ -4,16 +4,19 @@ An element is a finite sum ``sum c * mono(x) * trig(k . phi)`` where ``c`` is a 
 ``mono(x)`` a monomial in the polynomial generators ``x`` (joint rates and accelerations,
 prismatic joint positions, kept parameters, irrational constants), and ``trig`` is ``cos`` or
 ``sin`` of an integer combination ``k . phi`` of the angles ``phi`` (revolute joint angles and
-fixed angles whose sine or cosine is not rational).
+fixed angles whose sine or cosine is not a square root).
 
 Products of sines and cosines are turned into sums at once (``cos a cos b = (cos(a-b) +
-cos(a+b))/2`` ...), and ``k`` is kept canonical (its first nonzero entry positive), so every
-element has exactly one representation: ``sin(q)^2 + cos(q)^2`` *is* ``1``. That is what makes
-the recursion's results come out as the multiple-angle forms of hand derivations
-(``sin(2 q2)``, ``cos(2 q2 - q3)``) without any call to ``simplify``.
+cos(a+b))/2`` ...), ``k`` is kept canonical (its first nonzero entry positive), and square
+roots are squared away (``sqrt(2)^2 = 2``), so every element has exactly one representation:
+``sin(q)^2 + cos(q)^2`` *is* ``1``. That is what makes the recursion's results come out in the
+multiple-angle forms of hand derivations (``sin(2 q2)``, ``cos(2 q2 - q3)``) without a call to
+``simplify``.
 
-Keys are ``(kind, k, e)``: ``kind`` 0 for cos, 1 for sin; ``k`` the frequency tuple; ``e``
-the exponent tuple of the polynomial generators.
+Representation: a dict from an integer key to a rational. The key packs ``(e, k, kind)``:
+``kind`` (0 cos, 1 sin) in bit 0, the frequencies ``k`` in 16-bit slots biased by 2^15
+above it, the exponents ``e`` in 16-bit slots above those, so that multiplying monomials and
+adding or subtracting frequencies are single integer additions.
 """
 
 from __future__ import annotations
@@ -22,31 +25,88 @@ from sympy.external.gmpy import MPQ
 
 COS, SIN = 0, 1
 _HALF = MPQ(1, 2)
-
-
-def _canon(kind: int, k: tuple, c):
-    """``(kind, k, c)`` with ``k`` canonical, or ``None`` for ``sin(0)``."""
-    for x in k:
-        if x > 0:
-            return kind, k, c
-        if x < 0:
-            return kind, tuple(-y for y in k), (-c if kind == SIN else c)
-    if kind == SIN:
-        return None
-    return kind, k, c
+_BITS = 16
+_BIAS = 1 << (_BITS - 1)
+_SLOT = (1 << _BITS) - 1
 
 
 class Context:
     """The shape of a :class:`Trig`: ``na`` angles, ``np`` polynomial generators, and
     ``squares``: ``{j: r}`` for the generators that are square roots (``x_j^2 = r``, a
-    rational), which products reduce at once, so ``sqrt(2)^2`` *is* ``2``."""
-
-    __slots__ = ("na", "np", "squares")
+    rational), which products reduce at once."""
 
     def __init__(self, na: int, np_: int, squares: dict):
         self.na = na
         self.np = np_
         self.squares = {j: (r if isinstance(r, MPQ) else MPQ(r)) for j, r in squares.items()}
+        self.kzero = sum(_BIAS << (_BITS * i) for i in range(na))
+        self.kshift = 1 + _BITS * na
+        self.kmask = (1 << (_BITS * na)) - 1
+        self._canon: dict = {}
+        self._reduce: dict = {}
+
+    # -- packing ------------------------------------------------------------------------
+    def pack_k(self, k) -> int:
+        return sum((x + _BIAS) << (_BITS * i) for i, x in enumerate(k))
+
+    def unpack_k(self, kp: int) -> tuple:
+        return tuple(((kp >> (_BITS * i)) & _SLOT) - _BIAS for i in range(self.na))
+
+    def pack_e(self, e) -> int:
+        return sum(x << (_BITS * j) for j, x in enumerate(e))
+
+    def unpack_e(self, ep: int) -> tuple:
+        return tuple((ep >> (_BITS * j)) & _SLOT for j in range(self.np))
+
+    def key(self, kind: int, k, e) -> int:
+        return (self.pack_e(e) << self.kshift) | (self.pack_k(k) << 1) | kind
+
+    def split_key(self, key: int) -> tuple:
+        """``(kind, k, e)`` as tuples."""
+        return key & 1, self.unpack_k((key >> 1) & self.kmask), self.unpack_e(key >> self.kshift)
+
+    def canon(self, kp: int) -> tuple:
+        """``(canonical packed k, sign)``: ``sign = -1`` where ``k`` was negated, ``0`` for
+        ``k = 0``."""
+        r = self._canon.get(kp)
+        if r is None:
+            k = self.unpack_k(kp)
+            r = (kp, 0)
+            for x in k:
+                if x > 0:
+                    r = (kp, 1)
+                    break
+                if x < 0:
+                    r = (self.pack_k(tuple(-y for y in k)), -1)
+                    break
+            self._canon[kp] = r
+        return r
+
+    def reduce(self, ep: int) -> tuple:
+        """``(packed e, factor)`` with every square root's exponent brought below 2."""
+        r = self._reduce.get(ep)
+        if r is None:
+            e = list(self.unpack_e(ep))
+            f = MPQ(1)
+            for j, val in self.squares.items():
+                while e[j] > 1:
+                    e[j] -= 2
+                    f = f * val
+            r = (self.pack_e(e), f)
+            self._reduce[ep] = r
+        return r
+
+
+def _acc(out: dict, key: int, c) -> None:
+    v = out.get(key)
+    if v is None:
+        out[key] = c
+    else:
+        v = v + c
+        if v:
+            out[key] = v
+        else:
+            del out[key]
 
 
 class Trig:
@@ -62,22 +122,28 @@ class Trig:
     @classmethod
     def const(cls, c, ctx: Context) -> "Trig":
         c = c if isinstance(c, MPQ) else MPQ(c)
-        return cls({(COS, (0,) * ctx.na, (0,) * ctx.np): c} if c else {}, ctx)
+        return cls({ctx.kzero << 1: c} if c else {}, ctx)
 
     @classmethod
     def gen(cls, j: int, ctx: Context) -> "Trig":
         e = [0] * ctx.np
         e[j] = 1
-        return cls({(COS, (0,) * ctx.na, tuple(e)): MPQ(1)}, ctx)
+        return cls({ctx.key(COS, (0,) * ctx.na, e): MPQ(1)}, ctx)
 
     @classmethod
     def trig(cls, kind: int, i: int, ctx: Context) -> "Trig":
         k = [0] * ctx.na
         k[i] = 1
-        return cls({(kind, tuple(k), (0,) * ctx.np): MPQ(1)}, ctx)
+        return cls({ctx.key(kind, k, (0,) * ctx.np): MPQ(1)}, ctx)
 
     def zero(self) -> "Trig":
         return Trig({}, self.ctx)
+
+    def terms(self):
+        """``(kind, k, e, c)`` for every term, ``k`` and ``e`` as tuples."""
+        for key, c in self.t.items():
+            kind, k, e = self.ctx.split_key(key)
+            yield kind, k, e, c
 
     # -- arithmetic ---------------------------------------------------------------------
     def __bool__(self) -> bool:
@@ -90,15 +156,7 @@ class Trig:
             return other
         out = dict(self.t)
         for key, c in other.t.items():
-            v = out.get(key)
-            if v is None:
-                out[key] = c
-            else:
-                v = v + c
-                if v:
-                    out[key] = v
-                else:
-                    del out[key]
+            _acc(out, key, c)
         return Trig(out, self.ctx)
 
     def __neg__(self) -> "Trig":
@@ -119,105 +177,89 @@ class Trig:
             return self.zero()
         if len(a) < len(b):
             a, b = b, a
+        ctx = self.ctx
+        ks, km, z = ctx.kshift, ctx.kmask, ctx.kzero
+        canon, reduce = ctx.canon, ctx.reduce
+        squares = bool(ctx.squares)
         out: dict = {}
-
-        def acc(kind, k, e, c):
-            r = _canon(kind, k, c)
-            if r is None:
-                return
-            key = (r[0], r[1], e)
-            v = out.get(key)
-            if v is None:
-                out[key] = r[2]
-            else:
-                v = v + r[2]
-                if v:
-                    out[key] = v
-                else:
-                    del out[key]
-
-        squares = self.ctx.squares
-        for (kb, fb, eb), cb in b.items():
-            pure_b = kb == COS and not any(fb)
-            for (ka, fa, ea), ca in a.items():
-                e = tuple(x + y for x, y in zip(ea, eb))
+        a_items = [(key & 1, (key >> 1) & km, key >> ks, c) for key, c in a.items()]
+        for keyb, cb in b.items():
+            kindb, kb, eb = keyb & 1, (keyb >> 1) & km, keyb >> ks
+            if kindb == COS and kb == z:
+                # b is a plain monomial: shift the exponents, keep the trig part
+                for ka_kind, ka, ea, ca in a_items:
+                    e, c = ea + eb, ca * cb
+                    if squares:
+                        e, f = reduce(e)
+                        c = c * f
+                    _acc(out, (e << ks) | (ka << 1) | ka_kind, c)
+                continue
+            for kinda, ka, ea, ca in a_items:
+                e, c = ea + eb, ca * cb
                 if squares:
-                    for j, r in squares.items():
-                        if e[j] > 1:
-                            e = e[:j] + (e[j] - 2,) + e[j + 1 :]
-                            ca = ca * r
-                if pure_b:
-                    key = (ka, fa, e)
-                    v = out.get(key, 0) + ca * cb
-                    if v:
-                        out[key] = v
-                    else:
-                        out.pop(key, None)
+                    e, f = reduce(e)
+                    c = c * f
+                if kinda == COS and ka == z:
+                    _acc(out, (e << ks) | (kb << 1) | kindb, c)
                     continue
-                if ka == COS and not any(fa):
-                    key = (kb, fb, e)
-                    v = out.get(key, 0) + ca * cb
-                    if v:
-                        out[key] = v
-                    else:
-                        out.pop(key, None)
-                    continue
-                c = ca * cb * _HALF
-                s = tuple(x + y for x, y in zip(fa, fb))
-                d = tuple(x - y for x, y in zip(fa, fb))
-                if ka == COS and kb == COS:
-                    acc(COS, d, e, c)
-                    acc(COS, s, e, c)
-                elif ka == SIN and kb == SIN:
-                    acc(COS, d, e, c)
-                    acc(COS, s, e, -c)
-                elif ka == SIN:  # sin a cos b
-                    acc(SIN, s, e, c)
-                    acc(SIN, d, e, c)
-                else:  # cos a sin b
-                    acc(SIN, s, e, c)
-                    acc(SIN, d, e, -c)
-        return Trig(out, self.ctx)
+                c = c * _HALF
+                es = e << ks
+                s, ss = canon(ka + kb - z)
+                d, sd = canon(ka - kb + z)
+                if kinda == COS and kindb == COS:
+                    # cos a cos b = (cos(a - b) + cos(a + b)) / 2
+                    _acc(out, es | (d << 1), c)
+                    _acc(out, es | (s << 1), c)
+                elif kinda == SIN and kindb == SIN:
+                    # sin a sin b = (cos(a - b) - cos(a + b)) / 2
+                    _acc(out, es | (d << 1), c)
+                    _acc(out, es | (s << 1), -c)
+                elif kinda == SIN:
+                    # sin a cos b = (sin(a + b) + sin(a - b)) / 2
+                    if ss:
+                        _acc(out, es | (s << 1) | 1, c if ss > 0 else -c)
+                    if sd:
+                        _acc(out, es | (d << 1) | 1, c if sd > 0 else -c)
+                else:
+                    # cos a sin b = (sin(a + b) - sin(a - b)) / 2
+                    if ss:
+                        _acc(out, es | (s << 1) | 1, c if ss > 0 else -c)
+                    if sd:
+                        _acc(out, es | (d << 1) | 1, -c if sd > 0 else c)
+        return Trig(out, ctx)
 
     # -- calculus and structure ---------------------------------------------------------
     def diff_angle(self, i: int) -> "Trig":
         """``d/d phi_i``."""
+        ctx = self.ctx
         out = {}
-        for (kind, k, e), c in self.t.items():
-            if k[i]:
-                if kind == COS:
-                    out[(SIN, k, e)] = -c * k[i]
-                else:
-                    out[(COS, k, e)] = c * k[i]
-        return Trig(out, self.ctx)
+        for key, c in self.t.items():
+            ki = (((key >> 1) >> (_BITS * i)) & _SLOT) - _BIAS
+            if ki:
+                # d cos(x)/dx = -sin(x), d sin(x)/dx = cos(x): flip the kind bit
+                out[key ^ 1] = -c * ki if key & 1 == COS else c * ki
+        return Trig(out, ctx)
 
     def diff_gen(self, j: int) -> "Trig":
         """``d/d x_j``."""
+        ctx = self.ctx
+        shift = ctx.kshift + _BITS * j
         out = {}
-        for (kind, k, e), c in self.t.items():
-            if e[j]:
-                e2 = list(e)
-                e2[j] -= 1
-                out[(kind, k, tuple(e2))] = c * e[j]
-        return Trig(out, self.ctx)
+        for key, c in self.t.items():
+            p = (key >> shift) & _SLOT
+            if p:
+                out[key - (1 << shift)] = c * p
+        return Trig(out, ctx)
 
     def split_gen(self, j: int) -> dict:
         """``{power of x_j: the coefficient Trig without x_j}``."""
+        ctx = self.ctx
+        shift = ctx.kshift + _BITS * j
         out: dict = {}
-        for (kind, k, e), c in self.t.items():
-            e2 = list(e)
-            p = e2[j]
-            e2[j] = 0
-            out.setdefault(p, {})[(kind, k, tuple(e2))] = c
-        return {p: Trig(t, self.ctx) for p, t in out.items()}
-
-    def subs_gen(self, j: int, value) -> "Trig":
-        """Set generator ``x_j`` to a rational value."""
-        value = MPQ(value)
-        out = self.zero()
-        for p, part in self.split_gen(j).items():
-            out = out + part.scale(value**p)
-        return out
+        for key, c in self.t.items():
+            p = (key >> shift) & _SLOT
+            out.setdefault(p, {})[key - (p << shift)] = c
+        return {p: Trig(t, ctx) for p, t in out.items()}
 
 
 def vec_add(a, b):
@@ -242,7 +284,3 @@ def matvec(m, v):
 
 def matTvec(m, v):
     return [m[0][c] * v[0] + m[1][c] * v[1] + m[2][c] * v[2] for c in range(3)]
-
-
-def matmul(a, b):
-    return [[a[r][0] * b[0][c] + a[r][1] * b[1][c] + a[r][2] * b[2][c] for c in range(3)] for r in range(3)]

@@ -36,11 +36,24 @@ def _ident(name: str) -> str:
 # --- LaTeX ------------------------------------------------------------------------------
 def display(expr, digits: int = 4):
     """``expr`` with every non-integer number rounded to ``digits`` significant digits (for
-    display only; the derivation itself is exact)."""
-    def is_num(e):
-        return e.is_number and not e.is_Integer and not e.free_symbols and not isinstance(e, sp.Function)
+    display only; the derivation itself is exact). Exponents are left alone."""
+    return _fold(sp.sympify(expr), digits)
 
-    return sp.sympify(expr).replace(is_num, lambda e: sp.Float(sp.N(e, digits + 4), digits))
+
+def _fold(e, digits: int):
+    """Each maximal numeric subexpression (``5408433*pi/200000000 + 687/625``, ``sqrt(33)``)
+    as one ``Float`` of ``digits`` digits; integers stay integers."""
+    if e.is_number:
+        if e.is_Integer:
+            return e
+        return sp.Float(sp.N(e, digits + 4), digits)
+    if e.is_Pow:
+        return sp.Pow(_fold(e.base, digits), e.exp)
+    if not e.args:
+        return e
+    if isinstance(e, StripMoment):
+        return e.func(e.args[0], *(_fold(a, digits) for a in e.args[1:]))
+    return e.func(*(_fold(a, digits) for a in e.args))
 
 
 def _latex_names(dyn) -> dict:
@@ -110,12 +123,13 @@ def to_latex(dyn, digits: int = 4, standalone: bool = False) -> str:
 def _blocks(dyn):
     """The four outputs as flat lists, the drag definitions, and the input symbols."""
     n = dyn.n
-    return {
+    blocks = {
         "D": [dyn.D[i, j] for i in range(n) for j in range(n)],
         "H": list(dyn.H),
         "G": list(dyn.G),
         "T": list(dyn.T_compact),
     }
+    return {k: [_fold(e, 20) for e in v] for k, v in blocks.items()}
 
 
 def _cse(exprs, prefix):
@@ -125,7 +139,7 @@ def _cse(exprs, prefix):
 
 def _drag_steps(dyn):
     """``(symbol, expr)`` of the per-cylinder definitions, in order."""
-    return list(dyn.drag_defs.items())
+    return [(k, _fold(v, 20)) for k, v in dyn.drag_defs.items()]
 
 
 # --- Python / numpy ---------------------------------------------------------------------
