@@ -357,3 +357,16 @@ def test_cli_derive_bad_input(args, message, tmp_path):
     assert r.returncode == 2
     assert len(r.stderr.strip().splitlines()) == 1 and message in r.stderr
     assert not list(tmp_path.iterdir())
+
+
+def test_paper_reproduction_table():
+    """The seed's printed terms against the derivation: the verdicts docs/paper-reproduction.md reports."""
+    from hydroarm.symbolic import paper
+
+    rows = {tuple(c.strip() for c in line.split("|")[1:4]): line for line in paper.table().splitlines()[2:]}
+    assert "*agrees*" in rows[("D22", "0.08328", "0.08328")]
+    assert "*agrees*" in rows[("D12", "0.0319 cos(t2)", "0.0319 cos(t2)")]
+    assert "a1 = 0.29 m" in rows[("D11", "0.168 sin(t2)", "0.1392 sin(t2)")]
+    assert "Christoffel check fails" in rows[("H2", "0.0841 cos(t2) qd1^2", "-0.0696 cos(t2) qd1^2")]
+    assert "tip force f4" in rows[("G1", "9.8 cos(t3)", "0 cos(t3)")]
+    assert all("no check explains it" not in line for line in rows.values())
