@@ -144,8 +144,8 @@ def derive(arm, keep=None) -> Dynamics:
     ``keep``: model-file fields to keep as symbols, e.g. ``["link[2].mass", "link[1].a",
     "link[2].cylinders[1].cd", "fluid.density"]``, a dict ``{path: symbol_name}``, or
     ``"cd"``/``"ca"``/``"cf"`` for the coefficient of every cylinder at once. Each path keeps
-    exactly that number (``link[1].a`` moves joint 2, not the link's cylinders or centre of
-    mass). Angles and cylinder ends cannot be kept (they enter through sines and square
+    exactly that number (``link[2].a``, ``a1`` of a modified D-H table, places joint 2 and
+    does not move link 1's cylinders or centre of mass). Angles and cylinder ends cannot be kept (they enter through sines and square
     roots). Raises ``ValueError`` for a path that is not a number of this model.
     """
     ex = exact_arm(arm, keep)
