@@ -42,7 +42,8 @@ CURRENT = (0.5, 0.2, 0.0)  # m/s, base frame: the "with a current" case
 
 def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--threads", type=int, default=1, help="rayon threads for the batches (default 1; the 2-thread row runs in a subprocess)")
+    # the two-thread rows: a subprocess with --only-batch --threads 2
+    p.add_argument("--threads", type=int, default=1, help=argparse.SUPPRESS)
     p.add_argument("--states", type=int, default=100_000, help="batch size (default 100000)")
     p.add_argument("--repeat", type=int, default=9, help="rounds; each timing is the best round (default 9)")
     p.add_argument("--quick", action="store_true", help="3 rounds and fewer states, for a smoke run")
