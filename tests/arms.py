@@ -97,19 +97,22 @@ class Row:
 
 @dataclass
 class Cylinder:
-    """A wet cylinder of a link: ends in the link frame (m), diameter (m), coefficients."""
+    """A wet cylinder of a link: ends in the link frame (m), diameter (m), the transverse drag
+    coefficient (a number or ``"dnv"``), added-mass coefficient and axial skin friction."""
 
     start: np.ndarray
     end: np.ndarray
     diameter: float
-    cd: float = 1.2
+    cd: float | str = 1.2
     ca: float = 1.0
+    cf: float = 0.0
 
 
 @dataclass
 class LinkSpec:
     """A joint's row and the link it moves: mass (kg), com (m) and inertia about the com
-    (kg m²), both in the link frame."""
+    (kg m²), both in the link frame; cylinders; displaced volume (m³) and centre of buoyancy
+    (m, link frame) where the file overrides the cylinders'."""
 
     name: str
     joint: str
@@ -118,17 +121,20 @@ class LinkSpec:
     com: np.ndarray
     inertia: np.ndarray
     cylinders: list[Cylinder] = field(default_factory=list)
+    volume: float | None = None
+    cob: np.ndarray | None = None
 
 
 @dataclass
 class PayloadSpec:
     """A mass (kg) held at the tool frame: com (m) and inertia about it (kg m²), tool frame;
-    displaced volume (m³)."""
+    displaced volume (m³) and centre of buoyancy (m, tool frame; default the com)."""
 
     mass: float
     com: np.ndarray = field(default_factory=lambda: np.zeros(3))
     inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
     volume: float = 0.0
+    cob: np.ndarray | None = None
 
 
 @dataclass
@@ -178,9 +184,7 @@ class ArmSpec:
             "",
         ]
         if self.fluid is not None:
-            lines += ["[fluid]"]
-            lines += [f"{k} = {_toml_vec(v) if np.ndim(v) else f(v)}" for k, v in self.fluid.items()]
-            lines += [""]
+            lines += ["[fluid]"] + [f"{k} = {_toml_value(v)}" for k, v in self.fluid.items()] + [""]
         for link in self.links:
             r = link.row
             lines += [
@@ -198,10 +202,14 @@ class ArmSpec:
             if link.cylinders:
                 cyls = ", ".join(
                     f"{{ from = {_toml_vec(c.start)}, to = {_toml_vec(c.end)}, diameter = {f(c.diameter)}, "
-                    f"cd = {f(c.cd)}, ca = {f(c.ca)} }}"
+                    f"cd = {_toml_value(c.cd)}, ca = {f(c.ca)}" + (f", cf = {f(c.cf)}" if c.cf else "") + " }"
                     for c in link.cylinders
                 )
                 lines += [f"cylinders = [{cyls}]"]
+            if link.volume is not None:
+                lines += [f"volume = {f(link.volume)}"]
+            if link.cob is not None:
+                lines += [f"cob = {_toml_vec(link.cob)}"]
             lines += [""]
         t = self.tool
         lines += ["[tool]", f"a = {f(t.a)}", f"alpha = {f(t.alpha)}", f"d = {f(t.d)}", f"theta = {f(t.theta)}", ""]
@@ -212,12 +220,15 @@ class ArmSpec:
                 lines += [f"inertia = {_toml_mat(p.inertia)}"]
             if p.volume:
                 lines += [f"volume = {f(p.volume)}"]
+            if p.cob is not None:
+                lines += [f"cob = {_toml_vec(p.cob)}"]
             lines += [""]
         return "\n".join(lines)
 
     @classmethod
     def from_toml(cls, text: str) -> "ArmSpec":
-        """Read a v1 model file with D-H rows (``"mdh"`` or ``"dh"``); fluid kept as given."""
+        """Read a v1 model file with D-H rows (``"mdh"`` or ``"dh"``): everything but the
+        ``[simulation]`` table; the ``[fluid]`` table is kept as given."""
         doc = tomllib.loads(text)
         model = doc["model"]
         convention = model.get("convention", "mdh")
@@ -226,7 +237,14 @@ class ArmSpec:
         links = []
         for k, entry in enumerate(doc["link"]):
             cylinders = [
-                Cylinder(np.array(c["from"], float), np.array(c["to"], float), c["diameter"], c.get("cd", 1.2), c.get("ca", 1.0))
+                Cylinder(
+                    np.array(c["from"], float),
+                    np.array(c["to"], float),
+                    c["diameter"],
+                    c.get("cd", 1.2),
+                    c.get("ca", 1.0),
+                    c.get("cf", 0.0),
+                )
                 for c in entry.get("cylinders", [])
             ]
             links.append(
@@ -238,6 +256,8 @@ class ArmSpec:
                     com=np.array(entry.get("com", [0.0, 0.0, 0.0]), float),
                     inertia=np.array(entry["inertia"], float),
                     cylinders=cylinders,
+                    volume=entry.get("volume"),
+                    cob=np.array(entry["cob"], float) if "cob" in entry else None,
                 )
             )
         payload = None
@@ -248,6 +268,7 @@ class ArmSpec:
                 com=np.array(p.get("com", [0.0, 0.0, 0.0]), float),
                 inertia=np.array(p.get("inertia", np.zeros((3, 3))), float),
                 volume=p.get("volume", 0.0),
+                cob=np.array(p["cob"], float) if "cob" in p else None,
             )
         return cls(
             name=model["name"],
@@ -273,6 +294,13 @@ def _toml_float(x: float) -> str:
 
 def _toml_vec(v) -> str:
     return "[" + ", ".join(_toml_float(x) for x in np.asarray(v, float)) + "]"
+
+
+def _toml_value(v) -> str:
+    """A string, a number or an array of numbers as TOML."""
+    if isinstance(v, str):
+        return f'"{v}"'
+    return _toml_vec(v) if np.ndim(v) else _toml_float(v)
 
 
 def _toml_mat(m) -> str:
