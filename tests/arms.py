@@ -12,11 +12,13 @@ from hydroarm (so a peer built from them checks the convention too):
 
 - ``"mdh"`` (Craig, modified): ``T(i-1,i) = Rx(alpha) Tx(a) Rz(theta + q) Tz(d)``;
 - ``"dh"`` (standard): ``T(i-1,i) = Rz(theta + q) Tz(d) Tx(a) Rx(alpha)``;
-- a prismatic joint moves ``d + q`` instead of ``theta + q``.
+- a prismatic joint moves ``d + q`` instead of ``theta + q``;
+- ``"general"``: ``T(i-1,i) = Trans(origin) Rz(yaw) Ry(pitch) Rx(roll) J(q)``, with ``J`` a
+  rotation by ``q`` about the unit ``axis`` or a translation by ``q`` along it.
 
-Each row is split as ``T(q) = pre @ J(q) @ post`` with ``J = Rz(q)`` (revolute) or ``Tz(q)``
-(prismatic), the form a peer's joint (a fixed placement, then motion about/along its z)
-needs.
+Each row is split as ``T(q) = pre @ J(q) @ post`` with ``J`` the joint's own motion
+(``Rz(q)``/``Tz(q)`` for a D-H row), the form a peer's joint (a fixed placement, then motion
+about or along an axis of its frame) needs.
 """
 
 from __future__ import annotations
@@ -26,7 +28,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-CONVENTIONS = ("mdh", "dh")
+CONVENTIONS = ("mdh", "dh", "general")
+Z = np.array([0.0, 0.0, 1.0])
 
 
 def rot_x(a: float) -> np.ndarray:
@@ -59,9 +62,24 @@ def trans_z(d: float) -> np.ndarray:
     return t
 
 
-def joint_motion(kind: str, q: float) -> np.ndarray:
-    """The joint's own motion: ``Rz(q)`` (revolute, rad) or ``Tz(q)`` (prismatic, m)."""
-    return rot_z(q) if kind == "revolute" else trans_z(q)
+def rot_y(a: float) -> np.ndarray:
+    """Homogeneous rotation about y by ``a`` rad."""
+    c, s = np.cos(a), np.sin(a)
+    t = np.eye(4)
+    t[0, 0], t[0, 2], t[2, 0], t[2, 2] = c, s, -s, c
+    return t
+
+
+def joint_motion(kind: str, q: float, axis: np.ndarray = Z) -> np.ndarray:
+    """The joint's own motion: a rotation by ``q`` rad about the unit ``axis`` (revolute,
+    Rodrigues: ``1 + sin q K + (1 - cos q) K²``) or a translation by ``q`` m along it."""
+    t = np.eye(4)
+    if kind == "revolute":
+        k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+        t[:3, :3] += np.sin(q) * k + (1.0 - np.cos(q)) * k @ k
+    else:
+        t[:3, 3] = q * axis
+    return t
 
 
 @dataclass
@@ -94,6 +112,32 @@ class Row:
         pre, post = self.split(convention, kind)
         return pre @ joint_motion(kind, q) @ post
 
+    @property
+    def axis(self) -> np.ndarray:
+        """The joint axis in the frame after ``pre``: z."""
+        return Z
+
+
+@dataclass
+class Placement:
+    """A general placement (convention ``"general"``): ``origin`` (m), ``rpy`` (roll, pitch,
+    yaw, rad; ``Rz(yaw) Ry(pitch) Rx(roll)``) and the unit joint ``axis`` after them."""
+
+    origin: np.ndarray
+    rpy: np.ndarray
+    axis: np.ndarray = field(default_factory=lambda: Z.copy())
+
+    def split(self, convention: str, kind: str) -> tuple[np.ndarray, np.ndarray]:
+        """``(pre, post)``: the fixed placement, then nothing after the motion."""
+        pre = np.eye(4)
+        pre[:3, 3] = self.origin
+        return pre @ rot_z(self.rpy[2]) @ rot_y(self.rpy[1]) @ rot_x(self.rpy[0]), np.eye(4)
+
+    def transform(self, convention: str, kind: str, q: float) -> np.ndarray:
+        """The placement then the joint's motion at ``q``."""
+        pre, post = self.split(convention, kind)
+        return pre @ joint_motion(kind, q, self.axis) @ post
+
 
 @dataclass
 class Cylinder:
@@ -116,7 +160,7 @@ class LinkSpec:
 
     name: str
     joint: str
-    row: Row
+    row: Row | Placement
     mass: float
     com: np.ndarray
     inertia: np.ndarray
@@ -144,7 +188,7 @@ class ArmSpec:
     name: str
     convention: str
     links: list[LinkSpec]
-    tool: Row = field(default_factory=Row)
+    tool: Row | Placement = field(default_factory=Row)
     payload: PayloadSpec | None = None
     gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -9.81]))
     fluid: dict | None = None
@@ -159,6 +203,10 @@ class ArmSpec:
     def splits(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """``(pre_i, post_i)`` of every joint, base to tip."""
         return [link.row.split(self.convention, link.joint) for link in self.links]
+
+    def axes(self) -> list[np.ndarray]:
+        """Each joint's unit axis in the frame after its ``pre`` placement."""
+        return [link.row.axis for link in self.links]
 
     def tool_transform(self) -> np.ndarray:
         """The tool frame in the last link frame (the tool row at ``q = 0``)."""
@@ -186,15 +234,9 @@ class ArmSpec:
         if self.fluid is not None:
             lines += ["[fluid]"] + [f"{k} = {_toml_value(v)}" for k, v in self.fluid.items()] + [""]
         for link in self.links:
-            r = link.row
+            lines += ["[[link]]", f'name = "{link.name}"', f'joint = "{link.joint}"']
+            lines += _toml_placement(link.row, joint=True)
             lines += [
-                "[[link]]",
-                f'name = "{link.name}"',
-                f'joint = "{link.joint}"',
-                f"a = {f(r.a)}",
-                f"alpha = {f(r.alpha)}",
-                f"d = {f(r.d)}",
-                f"theta = {f(r.theta)}",
                 f"mass = {f(link.mass)}",
                 f"com = {_toml_vec(link.com)}",
                 f"inertia = {_toml_mat(link.inertia)}",
@@ -211,8 +253,7 @@ class ArmSpec:
             if link.cob is not None:
                 lines += [f"cob = {_toml_vec(link.cob)}"]
             lines += [""]
-        t = self.tool
-        lines += ["[tool]", f"a = {f(t.a)}", f"alpha = {f(t.alpha)}", f"d = {f(t.d)}", f"theta = {f(t.theta)}", ""]
+        lines += ["[tool]"] + _toml_placement(self.tool, joint=False) + [""]
         if self.payload is not None:
             p = self.payload
             lines += ["[payload]", f"mass = {f(p.mass)}", f"com = {_toml_vec(p.com)}"]
@@ -227,13 +268,14 @@ class ArmSpec:
 
     @classmethod
     def from_toml(cls, text: str) -> "ArmSpec":
-        """Read a v1 model file with D-H rows (``"mdh"`` or ``"dh"``): everything but the
-        ``[simulation]`` table; the ``[fluid]`` table is kept as given."""
+        """Read a v1 model file: everything but the ``[simulation]`` table; the ``[fluid]``
+        table is kept as given."""
         doc = tomllib.loads(text)
         model = doc["model"]
         convention = model.get("convention", "mdh")
         g = model.get("gravity", 9.81)
         gravity = np.array([0.0, 0.0, -g]) if np.ndim(g) == 0 else np.array(g, dtype=float)
+        place = _placement if convention == "general" else _row
         links = []
         for k, entry in enumerate(doc["link"]):
             cylinders = [
@@ -251,7 +293,7 @@ class ArmSpec:
                 LinkSpec(
                     name=entry.get("name", f"link{k + 1}"),
                     joint=entry.get("joint", "revolute"),
-                    row=_row(entry),
+                    row=place(entry),
                     mass=entry["mass"],
                     com=np.array(entry.get("com", [0.0, 0.0, 0.0]), float),
                     inertia=np.array(entry["inertia"], float),
@@ -274,7 +316,7 @@ class ArmSpec:
             name=model["name"],
             convention=convention,
             links=links,
-            tool=_row(doc.get("tool", {})),
+            tool=place(doc.get("tool", {})),
             payload=payload,
             gravity=gravity,
             fluid=doc.get("fluid"),
@@ -286,6 +328,20 @@ def _row(entry: dict) -> Row:
         return entry[key] if key in entry else np.radians(entry.get(f"{key}_deg", 0.0))
 
     return Row(a=entry.get("a", 0.0), alpha=ang("alpha"), d=entry.get("d", 0.0), theta=ang("theta"))
+
+
+def _placement(entry: dict) -> Placement:
+    rpy = entry["rpy"] if "rpy" in entry else np.radians(entry.get("rpy_deg", [0.0, 0.0, 0.0]))
+    axis = np.array(entry.get("axis", Z), float)
+    return Placement(np.array(entry.get("origin", [0.0, 0.0, 0.0]), float), np.array(rpy, float), axis / np.linalg.norm(axis))
+
+
+def _toml_placement(row: Row | Placement, joint: bool) -> list[str]:
+    """The keys of a D-H row or a general placement (with its axis, for a joint)."""
+    if isinstance(row, Placement):
+        keys = [f"origin = {_toml_vec(row.origin)}", f"rpy = {_toml_vec(row.rpy)}"]
+        return keys + ([f"axis = {_toml_vec(row.axis)}"] if joint else [])
+    return [f"a = {_toml_float(row.a)}", f"alpha = {_toml_float(row.alpha)}", f"d = {_toml_float(row.d)}", f"theta = {_toml_float(row.theta)}"]
 
 
 def _toml_float(x: float) -> str:
@@ -340,7 +396,8 @@ def random_arm(
 ) -> ArmSpec:
     """A random ``n``-joint arm.
 
-    ``convention``: ``"mdh"``, ``"dh"`` or ``None`` (drawn). ``prismatic``: the chance of each
+    ``convention``: ``"mdh"``, ``"dh"``, ``"general"`` (random origins, roll-pitch-yaw and
+    unit axes) or ``None`` (drawn). ``prismatic``: the chance of each
     joint being prismatic. ``payload``: add one (``True``), not (``False``), or draw. With
     ``cylinders`` each link gets a cylinder centred on its centre of mass and maybe a second
     one, sized for a link density of 1200..6000 kg/m³ (the model file's plausibility
@@ -348,15 +405,19 @@ def random_arm(
     arm). ``gravity``: base frame, m/s² (default: a
     random direction, magnitude 9.81).
     """
-    convention = convention or CONVENTIONS[rng.integers(2)]
+    convention = convention or CONVENTIONS[rng.integers(len(CONVENTIONS))]
+
+    def placement(joint: bool) -> Row | Placement:
+        if convention == "general":
+            axis = rng.standard_normal(3) if joint else Z
+            return Placement(rng.uniform(-0.3, 0.3, 3), rng.uniform(-np.pi, np.pi, 3), axis / np.linalg.norm(axis))
+        if joint:
+            return Row(rng.uniform(-0.4, 0.4), rng.uniform(-np.pi, np.pi), rng.uniform(-0.3, 0.3), rng.uniform(-np.pi, np.pi))
+        return Row(rng.uniform(-0.1, 0.1), rng.uniform(-np.pi, np.pi), rng.uniform(0.0, 0.2), rng.uniform(-np.pi, np.pi))
+
     links = []
     for k in range(n):
-        row = Row(
-            a=rng.uniform(-0.4, 0.4),
-            alpha=rng.uniform(-np.pi, np.pi),
-            d=rng.uniform(-0.3, 0.3),
-            theta=rng.uniform(-np.pi, np.pi),
-        )
+        row = placement(joint=True)
         mass = rng.uniform(0.2, 3.0)
         size = rng.uniform(0.05, 0.4)
         link = LinkSpec(
@@ -382,7 +443,7 @@ def random_arm(
             for a, b in ends:
                 link.cylinders.append(Cylinder(a, b, diameter, rng.uniform(0.8, 1.5), rng.uniform(0.5, 1.0)))
         links.append(link)
-    tool = Row(a=rng.uniform(-0.1, 0.1), alpha=rng.uniform(-np.pi, np.pi), d=rng.uniform(0.0, 0.2), theta=rng.uniform(-np.pi, np.pi))
+    tool = placement(joint=False)
     if payload is None:
         payload = bool(rng.integers(2))
     pay = None
@@ -413,7 +474,8 @@ def random_state(rng: np.random.Generator, spec: ArmSpec) -> tuple[np.ndarray, n
 def pinocchio_model(spec: ArmSpec):
     """The dry arm as a Pinocchio model, built from the D-H rows (never from hydroarm).
 
-    Joint ``i`` is ``JointModelRZ``/``JointModelPZ`` placed by ``post_{i-1} @ pre_i`` in the
+    Joint ``i`` is ``JointModelRZ``/``JointModelPZ`` (``...Unaligned`` for another axis) placed
+    by ``post_{i-1} @ pre_i`` in the
     previous joint's frame; link ``i``'s inertia is appended at ``post_i`` (the link frame);
     an operational frame ``link{i}`` marks each link frame and ``tool`` the tool frame; the
     payload is a body appended to the last joint at the tool frame. Gravity is the arm's.
@@ -424,8 +486,13 @@ def pinocchio_model(spec: ArmSpec):
     model = pin.Model()
     model.gravity = pin.Motion(np.asarray(spec.gravity, float), np.zeros(3))
     parent, post_prev, frame_ids = 0, np.eye(4), []
-    for k, (link, (pre, post)) in enumerate(zip(spec.links, spec.splits())):
-        jm = pin.JointModelRZ() if link.joint == "revolute" else pin.JointModelPZ()
+    for k, (link, (pre, post), axis) in enumerate(zip(spec.links, spec.splits(), spec.axes())):
+        if np.array_equal(axis, Z):
+            jm = pin.JointModelRZ() if link.joint == "revolute" else pin.JointModelPZ()
+        elif link.joint == "revolute":
+            jm = pin.JointModelRevoluteUnaligned(axis)
+        else:
+            jm = pin.JointModelPrismaticUnaligned(axis)
         jid = model.addJoint(parent, jm, pin.SE3(post_prev @ pre), f"joint{k + 1}")
         model.appendBodyToJoint(jid, pin.Inertia(link.mass, link.com, link.inertia), pin.SE3(post))
         frame_ids.append(model.addFrame(pin.Frame(f"link{k + 1}", jid, pin.SE3(post), pin.FrameType.OP_FRAME)))
@@ -443,7 +510,7 @@ def mujoco_xml(spec: ArmSpec) -> str:
 
     Body ``i`` is the frame after joint ``i``'s fixed placement, as in
     :func:`pinocchio_model`: it sits at ``post_{i-1} @ pre_i`` in its parent and turns about
-    (hinge) or slides along (slide) its own z. Its inertial is link ``i``'s moved through
+    (hinge) or slides along (slide) the joint's axis. Its inertial is link ``i``'s moved through
     ``post_i``; the payload is merged into the last body's inertial (parallel axes), since a
     point payload has no inertia of its own for a body of its own. A site ``tool`` marks the
     tool frame. No geoms, damping, armature or limits: only the rigid-body dynamics.
@@ -473,11 +540,11 @@ def mujoco_xml(spec: ArmSpec) -> str:
     lines = ["<mujoco>", '  <compiler angle="radian" autolimits="true"/>', f'  <option gravity="{g}"/>', "  <worldbody>"]
     post_prev, depth = np.eye(4), 2
     splits = spec.splits()
-    for k, (link, (pre, post)) in enumerate(zip(spec.links, splits)):
+    for k, (link, (pre, post), axis) in enumerate(zip(spec.links, splits, spec.axes())):
         pad = "  " * depth
         kind = "hinge" if link.joint == "revolute" else "slide"
         lines.append(f'{pad}<body name="link{k + 1}" {pose_attrs(post_prev @ pre)}>')
-        lines.append(f'{pad}  <joint name="joint{k + 1}" type="{kind}" axis="0 0 1"/>')
+        lines.append(f'{pad}  <joint name="joint{k + 1}" type="{kind}" axis="{_xml_vec(axis)}"/>')
         parts = [(link.mass, link.com, link.inertia)]
         if k == spec.dof - 1:
             tool = post @ spec.tool_transform()

@@ -1,8 +1,9 @@
 """Cross-checks of the dry engine against MuJoCo, a second, unrelated peer.
 
-The arms are the random D-H arms of ``arms.random_arm`` (1 to 12 joints, both conventions,
-revolute and prismatic, random inertias and gravity, with and without a payload) and the
-seed arm in vacuum, written for MuJoCo as MJCF by ``arms.mujoco_xml`` from the D-H rows alone.
+The arms are the random arms of ``arms.random_arm`` (1 to 12 joints, both D-H conventions
+and general placements with arbitrary axes, revolute and prismatic, random inertias and
+gravity, with and without a payload) and the seed arm in vacuum, written for MuJoCo as MJCF
+by ``arms.mujoco_xml`` from the rows alone.
 MuJoCo's fluid model is not the strip theory of hydroarm (and never applies the added mass's
 ``M_A dv/dt``), so only the dry dynamics are compared: RNEA (``mj_rne``, ``mj_inverse``), the
 mass matrix (``mj_fullM``), forward dynamics (``mj_forward`` with applied joint forces) and
@@ -18,7 +19,7 @@ import numpy as np
 import pytest
 
 import hydroarm as ha
-from arms import ArmSpec, mujoco_xml, random_arm, random_state
+from arms import CONVENTIONS, ArmSpec, mujoco_xml, random_arm, random_state
 
 RTOL = 1e-9
 STATES = 3
@@ -42,13 +43,13 @@ def build(key):
         spec, seed = ArmSpec.from_toml(arm.source), 2010
     else:
         n, convention, payload = key
-        seed = 5000 + 100 * n + 10 * ("mdh", "dh").index(convention) + payload
+        seed = 5000 + 100 * n + 10 * CONVENTIONS.index(convention) + payload
         spec = random_arm(np.random.default_rng(seed), n, convention, payload=payload)
         arm = ha.loads(spec.to_toml(), name=spec.name)
     return spec, arm, mujoco.MjModel.from_xml_string(mujoco_xml(spec)), seed
 
 
-KEYS = [(n, c, p) for n in (1, 2, 3, 5, 8, 12) for c in ("mdh", "dh") for p in (False, True)] + [None]
+KEYS = [(n, c, p) for n in (1, 2, 3, 5, 8, 12) for c in CONVENTIONS for p in (False, True)] + [None]
 
 
 @pytest.fixture(params=KEYS, ids=lambda k: "lin2010-dry" if k is None else f"{k[0]}-{k[1]}-{'payload' if k[2] else 'bare'}")

@@ -1,10 +1,11 @@
 """Cross-checks of the dry engine against Pinocchio.
 
-Each random arm (1 to 12 joints, modified and standard D-H rows, revolute and prismatic
-joints, random valid inertias, random gravity direction, with and without a payload) is
-written as a model file for hydroarm and built *separately* for Pinocchio from the same D-H
-rows (``arms.pinocchio_model``, which never asks hydroarm anything), so the D-H conventions,
-the inertia placement and the payload are checked along with the recursions. Pinocchio has
+Each random arm (1 to 12 joints, modified and standard D-H rows and general placements with
+arbitrary joint axes, revolute and prismatic joints, random valid inertias, random gravity
+direction, with and without a payload) is written as a model file for hydroarm and built
+*separately* for Pinocchio from the same rows (``arms.pinocchio_model``, which never asks
+hydroarm anything), so the conventions, the inertia placement and the payload are checked
+along with the recursions. Pinocchio has
 no hydrodynamics: the arms here are dry; the wet terms are tested in their own files.
 
 Agreement is to 1e-9 of the largest entry of each quantity.
@@ -19,7 +20,7 @@ import pinocchio as pin
 import pytest
 
 import hydroarm as ha
-from arms import ArmSpec, pinocchio_model, random_arm, random_state
+from arms import CONVENTIONS, ArmSpec, pinocchio_model, random_arm, random_state
 
 RTOL = 1e-9
 STATES = 3
@@ -39,7 +40,7 @@ def assert_close(actual, expected, what: str, floor: float = 0.0) -> None:
 @functools.lru_cache(maxsize=None)
 def random_case(n: int, convention: str, payload: bool):
     """A random arm for hydroarm and Pinocchio, and a generator for its states."""
-    seed = 1000 * n + 10 * ("mdh", "dh").index(convention) + payload
+    seed = 1000 * n + 10 * CONVENTIONS.index(convention) + payload
     rng = np.random.default_rng(seed)
     spec = random_arm(rng, n, convention, payload=payload)
     return spec, ha.loads(spec.to_toml(), name=spec.name), *pinocchio_model(spec), seed
@@ -55,7 +56,7 @@ def lin2010_case():
 
 def cases():
     for n in SIZES:
-        for convention in ("mdh", "dh"):
+        for convention in CONVENTIONS:
             for payload in (False, True):
                 yield pytest.param((n, convention, payload), id=f"{n}-{convention}-{'payload' if payload else 'bare'}")
     yield pytest.param(None, id="lin2010-dry")
