@@ -57,58 +57,82 @@ pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
     (x, w)
 }
 
-/// The Gauss–Legendre rules of [`GL_RULES`], computed once.
-fn gl_rule(k: usize) -> &'static (Vec<f64>, Vec<f64>) {
-    static RULES: OnceLock<Vec<(Vec<f64>, Vec<f64>)>> = OnceLock::new();
-    &RULES.get_or_init(|| GL_RULES.iter().map(|&(_, n)| gauss_legendre(n)).collect())[k]
+/// A Gauss–Legendre rule on [0, 1] and the Bernstein ellipse beyond which it applies.
+struct GlRule {
+    /// Squared semi-axes `((ρ + 1/ρ)/2)², ((ρ - 1/ρ)/2)²` of `E_ρ` for the rule's `ρ_min`.
+    axes2: (f64, f64),
+    /// Nodes on [0, 1].
+    u: Vec<f64>,
+    /// Weights on [0, 1].
+    w: Vec<f64>,
 }
 
-/// Bernstein-ellipse parameter of the point `(x, y)` for the interval [-1, 1]: `ρ = a + √(a²-1)`
-/// with `a = (|z - 1| + |z + 1|)/2` the ellipse's semi-major axis.
-#[inline]
-fn bernstein_rho(x: f64, y: f64) -> f64 {
-    let a = 0.5 * (((x - 1.0) * (x - 1.0) + y * y).sqrt() + ((x + 1.0) * (x + 1.0) + y * y).sqrt());
-    a + (a * a - 1.0).max(0.0).sqrt()
-}
-
-/// `∫ √(t² + h²) dt`.
-#[inline]
-fn f0(t: f64, r: f64, h: f64) -> f64 {
-    let log_part = if h > 0.0 { h * h * (t / h).asinh() } else { 0.0 };
-    0.5 * (t * r + log_part)
+/// The rules of [`GL_RULES`], computed once.
+fn gl_rules() -> &'static [GlRule] {
+    static RULES: OnceLock<Vec<GlRule>> = OnceLock::new();
+    RULES.get_or_init(|| {
+        GL_RULES
+            .iter()
+            .map(|&(rho, n)| {
+                let (x, w) = gauss_legendre(n);
+                let (a, b) = (0.5 * (rho + 1.0 / rho), 0.5 * (rho - 1.0 / rho));
+                GlRule {
+                    axes2: (a * a, b * b),
+                    u: x.iter().map(|x| 0.5 * (x + 1.0)).collect(),
+                    w: w.iter().map(|w| 0.5 * w).collect(),
+                }
+            })
+            .collect()
+    })
 }
 
 /// `J_k = ∫₀ᴸ s^k |a + s b| ds` for `k = 0, 1, 2` (see the module docs for the method).
 pub fn strip_moments(a: &Vec3, b: &Vec3, l: f64) -> [f64; 3] {
     let c = b.norm_squared();
-    let na = a.norm();
-    if c * l * l <= (1e-300f64).max(f64::EPSILON * f64::EPSILON * na * na) {
+    let aa = a.norm_squared();
+    if c * l * l <= (1e-300f64).max(f64::EPSILON * f64::EPSILON * aa) {
         // B = 0 to rounding: |u_n| = |A| all along
+        let na = aa.sqrt();
         return [na * l, na * l * l / 2.0, na * l * l * l / 3.0];
     }
-    let s0 = -a.dot(b) / c;
-    let h = a.cross(b).norm() / c;
-    // Bernstein parameter of the branch point s₀ + i h mapped to [-1, 1]
-    let rho = bernstein_rho((2.0 * s0 - l) / l, 2.0 * h / l);
-    if let Some(k) = GL_RULES.iter().position(|&(rho_min, _)| rho >= rho_min) {
-        let (x, w) = gl_rule(k);
+    let inv_c = 1.0 / c;
+    let s0 = -a.dot(b) * inv_c;
+    let h2 = a.cross(b).norm_squared() * inv_c * inv_c;
+    // the branch point s₀ + i h mapped to [-1, 1]: outside the rule's Bernstein ellipse
+    // (x²/α² + y²/β² ≥ 1) the rule is exact to rounding
+    let (x, y2) = ((2.0 * s0 - l) / l, 4.0 * h2 / (l * l));
+    if let Some(rule) = gl_rules().iter().find(|r| x * x / r.axes2.0 + y2 / r.axes2.1 >= 1.0) {
         let mut j = [0.0; 3];
-        for (xi, wi) in x.iter().zip(w) {
-            let s = 0.5 * l * (xi + 1.0);
-            let f = (a + s * b).norm() * wi * 0.5 * l;
+        for (ui, wi) in rule.u.iter().zip(&rule.w) {
+            let s = l * ui;
+            let f = (a + s * b).norm() * wi * l;
             j[0] += f;
             j[1] += f * s;
             j[2] += f * s * s;
         }
         return j;
     }
-    // Closed form in t = s - s₀, t ∈ [-s₀, L - s₀]; |A + sB| = √c r(t), r = √(t² + h²)
+    // Closed form in t = s - s₀, t ∈ [t₀, t₁] = [-s₀, L - s₀]; |A + sB| = √c r(t), r = √(t² + h²)
     let (t0, t1) = (-s0, l - s0);
-    let (r0, r1) = ((t0 * t0 + h * h).sqrt(), (t1 * t1 + h * h).sqrt());
-    let k0 = f0(t1, r1, h) - f0(t0, r0, h);
+    let (r0, r1) = ((t0 * t0 + h2).sqrt(), (t1 * t1 + h2).sqrt());
+    // ∫ r dt = ½ [t r]  + ½ h² (asinh(t₁/h) - asinh(t₀/h)), the asinh difference as one log of
+    // sums of positive terms (asinh(t/h) = ±ln((|t| + r)/h))
+    let log_part = if h2 > 0.0 {
+        let d = if t0 >= 0.0 {
+            ((t1 + r1) / (t0 + r0)).ln()
+        } else if t1 <= 0.0 {
+            ((r0 - t0) / (r1 - t1)).ln()
+        } else {
+            ((t1 + r1) * (r0 - t0) / h2).ln()
+        };
+        h2 * d
+    } else {
+        0.0
+    };
+    let k0 = 0.5 * (t1 * r1 - t0 * r0 + log_part);
     let k1 = (r1 * r1 * r1 - r0 * r0 * r0) / 3.0;
     // ∫ t² r dt = t r³/4 - h²/4 ∫ r dt
-    let k2 = (t1 * r1 * r1 * r1 - t0 * r0 * r0 * r0) / 4.0 - h * h * k0 / 4.0;
+    let k2 = (t1 * r1 * r1 * r1 - t0 * r0 * r0 * r0) / 4.0 - h2 * k0 / 4.0;
     let sc = c.sqrt();
     [sc * k0, sc * (k1 + s0 * k0), sc * (k2 + 2.0 * s0 * k1 + s0 * s0 * k0)]
 }
