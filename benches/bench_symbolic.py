@@ -11,7 +11,11 @@ process with a time limit (``--limit``, default 120 s) so it cannot hang the ben
 derives D, H, G only (no drag: SymPy has no closed form for the strip integrals of
 ``|u_n| u_n`` without the case analysis hydroarm does).
 
-Run: ``.venv/bin/python benches/bench_symbolic.py [--limit 120]`` (a few minutes).
+The dense and mixed arms are not given to the plain approach (it does not finish puma6 within
+the limit). ``--hard`` adds a 6-joint arm whose rows are 30/45/60 deg (their sines are square
+roots, which multiply the terms) with two cylinders on odd links.
+
+Run: ``.venv/bin/python benches/bench_symbolic.py [--limit 120] [--hard]`` (a few minutes).
 """
 
 from __future__ import annotations
@@ -34,8 +38,10 @@ from hydroarm.symbolic._recursion import body_terms
 HERE = Path(__file__).resolve().parent
 
 
-def dense_random_arm(n: int = 6, seed: int = 0) -> str:
-    """A dense random ``n``-joint revolute arm in a current, as model-file text."""
+def dense_random_arm(n: int = 6, seed: int = 0, angles=(0, 90, -90), offsets=(0, 90, 180), cylinders: int = 1) -> str:
+    """A dense random ``n``-joint revolute arm in a current, as model-file text: D-H angles
+    (degrees) drawn from ``angles`` and ``offsets``, ``cylinders`` per odd link (one per even
+    link)."""
     rng = np.random.default_rng(seed)
 
     def d(lo, hi):
@@ -48,10 +54,13 @@ def dense_random_arm(n: int = 6, seed: int = 0) -> str:
         o = [d(-0.003, 0.003) for _ in range(3)]
         lines += [
             "[[link]]", f"a = {d(-0.3, 0.3)}", f"d = {d(-0.2, 0.2)}",
-            f"alpha_deg = {float(rng.choice([0, 90, -90]))}", f"theta_deg = {float(rng.choice([0, 90, 180]))}",
+            f"alpha_deg = {float(rng.choice(angles))}", f"theta_deg = {float(rng.choice(offsets))}",
             f"mass = {d(0.5, 3.0)}", f"com = [{d(-0.03, 0.03)}, {d(-0.03, 0.03)}, {d(-0.03, 0.03)}]",
             f"inertia = [[{m[0]}, {o[0]}, {o[1]}], [{o[0]}, {m[1]}, {o[2]}], [{o[1]}, {o[2]}, {m[2]}]]",
-            f"cylinders = [{{ from = [0.0, 0.0, 0.0], to = [{d(0.05, 0.2)}, {d(-0.1, 0.1)}, 0.0], diameter = 0.06 }}]",
+            "cylinders = [" + ", ".join(
+                f"{{ from = [0.0, 0.0, {0.05 * k}], to = [{d(0.05, 0.2)}, {d(-0.1, 0.1)}, {0.05 * k}], diameter = 0.06 }}"
+                for k in range(cylinders if i % 2 else 1)
+            ) + "]",
             "",
         ]
     lines += ["[tool]", "d = 0.1", "", "[payload]", "mass = 1.0"]
@@ -163,6 +172,7 @@ def plain_time(source: str, wet: bool, limit: float) -> float | None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--limit", type=float, default=120.0, help="time limit of each plain-SymPy run, s")
+    ap.add_argument("--hard", action="store_true", help="add a 6-joint arm with 30/45/60 deg rows and two cylinders on odd links (minutes)")
     args = ap.parse_args()
     lin = ha.load("lin2010")
     puma = (HERE / "puma6_wet.toml").read_text()
@@ -174,6 +184,9 @@ def main() -> None:
         ("puma6, sea water", puma, True),
         ("dense6, current", dense, True),
     ]
+    if args.hard:
+        hard = dense_random_arm(angles=(0, 90, -90, 30, 45, 60, 135), offsets=(0, 90, 180, 45, -30), cylinders=2)
+        cases += [("mixed6, dry", hard, False), ("mixed6, current", hard, True)]
     print(platform.processor() or platform.machine(), "|", subprocess.run(["nproc"], capture_output=True, text=True).stdout.strip(), "cores")
     print("| case | hydroarm derive (s) | + C (s) | terms in D, H, G | plain SymPy + simplify (s) | ratio |")
     print("|---|---|---|---|---|---|")
@@ -182,8 +195,9 @@ def main() -> None:
         if not wet:
             arm = arm.with_fluid(None)
         t_derive, t_full, terms = hydroarm_time(arm)
-        plain = plain_time(source, wet, args.limit) if not label.startswith("dense") else None
-        if label.startswith("dense"):
+        skip_plain = label.startswith(("dense", "mixed"))
+        plain = None if skip_plain else plain_time(source, wet, args.limit)
+        if skip_plain:
             plain_s, ratio = "not run", "—"
         elif plain is None:
             plain_s, ratio = f"> {args.limit:.0f} (stopped)", f"> {args.limit / t_full:.0f}x"
