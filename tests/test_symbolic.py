@@ -183,6 +183,67 @@ def test_angle_in_radians_and_no_payload(tmp_path):
     check_against_engine(arm, dyn, generated_python(dyn, tmp_path), rng)
 
 
+GENERAL_ARM = """
+[model]
+name = "gen3"
+convention = "general"
+gravity = [0.5, -1.0, -9.7]
+
+[fluid]
+density = 1000.0
+current = [0.1, 0.2, -0.05]
+
+[[link]]
+joint = "revolute"
+origin = [0.0, 0.0, 0.1]
+rpy_deg = [0.0, 0.0, 30.0]
+axis = [0.0, 0.0, 1.0]
+mass = 1.5
+com = [0.1, 0.0, 0.02]
+inertia = [[0.02, 0.001, 0.0], [0.001, 0.03, 0.0], [0.0, 0.0, 0.025]]
+cylinders = [{ from = [0.0, 0.0, 0.0], to = [0.2, 0.0, 0.0], diameter = 0.06, cf = 0.005 }]
+
+[[link]]
+joint = "revolute"
+origin = [0.2, 0.0, 0.0]
+rpy_deg = [90.0, 0.0, 0.0]
+axis = [1.0, 1.0, 0.0]
+mass = 0.8
+com = [0.0, 0.1, 0.0]
+inertia = [[0.01, 0.0, 0.0], [0.0, 0.012, 0.0], [0.0, 0.0, 0.015]]
+cylinders = [{ from = [0.0, 0.0, 0.0], to = [0.0, 0.2, 0.1], diameter = 0.05 }]
+volume = 0.0004
+
+[[link]]
+joint = "prismatic"
+origin = [0.0, 0.2, 0.0]
+rpy = [0.0, 0.3, 0.0]
+axis = [0.0, 0.0, 1.0]
+mass = 0.4
+com = [0.0, 0.0, 0.05]
+inertia = [[0.004, 0.0, 0.0], [0.0, 0.004, 0.0], [0.0, 0.0, 0.002]]
+cylinders = [{ from = [0.0, 0.0, 0.0], to = [0.0, 0.0, 0.15], diameter = 0.04 }]
+cob = [0.0, 0.01, 0.06]
+
+[tool]
+origin = [0.0, 0.0, 0.15]
+rpy_deg = [0.0, 90.0, 0.0]
+
+[payload]
+mass = 0.5
+com = [0.01, 0.0, 0.02]
+volume = 0.0002
+"""
+
+
+def test_general_convention_volume_overrides(tmp_path):
+    """Convention "general" (origin, rpy in degrees and radians, a skew axis, whose norm is a
+    square root), volume and centre-of-buoyancy overrides, skin friction, a payload with volume."""
+    arm = ha.loads(GENERAL_ARM)
+    dyn = symbolic.derive(arm)
+    check_against_engine(arm, dyn, generated_python(dyn, tmp_path), np.random.default_rng(12))
+
+
 def _random_wet_dyn(seed=11, current=True):
     rng = np.random.default_rng(seed)
     arm = ha.loads(random_arm_toml(rng, 3, "mdh", current=current, kinds=["revolute", "revolute", "prismatic"]))
