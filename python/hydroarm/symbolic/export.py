@@ -121,7 +121,7 @@ def to_latex(dyn, digits: int = 4, standalone: bool = False) -> str:
 
 # --- code generation, shared ------------------------------------------------------------
 def _blocks(dyn):
-    """The four outputs as flat lists, the drag definitions, and the input symbols."""
+    """D (row-major), H, G, T_compact as flat lists, numbers folded to 20-digit floats."""
     n = dyn.n
     blocks = {
         "D": [dyn.D[i, j] for i in range(n) for j in range(n)],
@@ -214,7 +214,7 @@ def to_python(dyn) -> str:
 
 def _helper_source() -> str:
     src = inspect.getsource(_drag.strip_moments) + "\n\n" + inspect.getsource(_drag.strip_moment)
-    src = src.replace("def strip_moment(", "def _strip_moment(").replace("strip_moments(a, b, c, delta)[", "strip_moments(a, b, c, delta)[")
+    src = src.replace("def strip_moment(", "def _strip_moment(")
     return src
 
 
