@@ -60,10 +60,8 @@ pub(crate) fn bias_force(
         }
         None => {
             if terms.velocity {
-                let mut h = body.rigid_body.mul(v);
-                if body.wet {
-                    h += mul6(&body.added, v);
-                }
+                // (I_rb + M_A) v, in one product when the body is wet
+                let h = if body.wet { mul6(&body.inertia, v) } else { body.rigid_body.mul(v) };
                 p += cross_force(v, &h);
             }
             *v
@@ -116,10 +114,7 @@ pub(crate) fn rnea_unchecked(
         let mut f = bias_force(model, i, &v, c.as_ref(), &g, fext.map(|fe| &fe[i]), terms);
         if terms.inertia {
             let body = &model.bodies[i];
-            f += body.rigid_body.mul(&a);
-            if body.wet {
-                f += mul6(&body.added, &a);
-            }
+            f += if body.wet { mul6(&body.inertia, &a) } else { body.rigid_body.mul(&a) };
         }
         data.x[i] = x;
         data.v[i] = v;

@@ -102,10 +102,13 @@ pub fn strip_moments(a: &Vec3, b: &Vec3, l: f64) -> [f64; 3] {
     // (x²/α² + y²/β² ≥ 1) the rule is exact to rounding
     let (x, y2) = ((2.0 * s0 - l) / l, 4.0 * h2 / (l * l));
     if let Some(rule) = gl_rules().iter().find(|r| x * x / r.axes2.0 + y2 / r.axes2.1 >= 1.0) {
+        // |A + sB|² = |A|² + s (2 A·B + s |B|²): no cancellation out here, where |u_n| stays
+        // comparable to |A| + |B| L
+        let ab2 = 2.0 * a.dot(b);
         let mut j = [0.0; 3];
         for (ui, wi) in rule.u.iter().zip(&rule.w) {
             let s = l * ui;
-            let f = (a + s * b).norm() * wi * l;
+            let f = (aa + s * (ab2 + s * c)).max(0.0).sqrt() * wi * l;
             j[0] += f;
             j[1] += f * s;
             j[2] += f * s * s;
