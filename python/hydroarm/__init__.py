@@ -23,7 +23,19 @@ from ._core import (
     loads,
 )
 
-from .simulation import simulate
+from .simulation import (
+    BREAKDOWN_NAMES,
+    PID,
+    Actuator,
+    ComputedTorque,
+    PDFeedforward,
+    Quintic,
+    SimulationResult,
+    Sine,
+    Sines,
+    Waypoints,
+    simulate,
+)
 
 __version__ = "0.1.0"
 
@@ -33,7 +45,18 @@ SEAWATER = Fluid.seawater()
 FRESHWATER = Fluid.freshwater()
 
 __all__ = [
+    "Actuator",
     "Arm",
+    "BREAKDOWN_NAMES",
+    "ComputedTorque",
+    "PDFeedforward",
+    "PID",
+    "Quintic",
+    "SimulationResult",
+    "Sine",
+    "Sines",
+    "Waypoints",
+    "simulate",
     "Fluid",
     "ModelError",
     "ModelWarning",
