@@ -223,7 +223,7 @@ def table() -> str:
                         reasons.append("Christoffel check fails: the print's own D gives no such term (misprint)")
                 if name.startswith("G"):
                     if all(_agrees(pc[k], fc.get(k, 0)) for k in pc):
-                        reasons.append("the print's payload model: its tip force f4 gives exactly this; a weight along -z0 does not")
+                        reasons.append("the print's payload model: its tip force f4 gives this (to the printed precision); a weight along -z0 does not")
                     elif all(_agrees(pc[k], fac.get(k, 0)) for k in pc):
                         got = " + ".join(_term(fc.get(k, 0), k) for k in pc)
                         reasons.append(f"the print's tip force f4 with a1 = 0.29 m (with the table's 0.24 m it gives {got})")
