@@ -17,9 +17,11 @@ cu^2)``:
     J_2 = [u R^3 / (4c)]_0^1 - (5b / (4c)) J_1 - (a / (4c)) J_0
 
 (``delta = 0``: the asinh term vanishes; ``c = 0``: ``J_k = sqrt(a) / (k + 1)``). Numbers are
-computed as the engine does (:func:`strip_moments`): the closed form where the branch points
-``u0 +- i h`` of the integrand lie near [0, 1], 16-point Gauss–Legendre where they are far
-(there the closed form cancels and the quadrature is exact to rounding).
+computed by the engine's method (:func:`strip_moments`, ``hydro/drag.rs``): the closed form
+where the branch points ``u0 +- i h`` of the integrand lie near [0, 1] (Bernstein-ellipse
+parameter below 3.31), Gauss–Legendre where they are far (there the closed form cancels and
+16 nodes are exact to rounding; the engine takes fewer nodes further out, to the same
+accuracy).
 """
 
 from __future__ import annotations
@@ -30,8 +32,9 @@ import sympy as sp
 
 #: 16-point Gauss–Legendre nodes and weights on [-1, 1].
 GL_X, GL_W = np.polynomial.legendre.leggauss(16)
-#: Bernstein-ellipse parameter above which quadrature is used (``hydro/drag.rs``).
-RHO_QUADRATURE = 3.0
+#: Bernstein-ellipse parameter above which 16-point quadrature is exact to rounding and is
+#: used instead of the closed form (``hydro/drag.rs``: ``GL_RULES``).
+RHO_QUADRATURE = 3.31
 
 
 class StripMoment(sp.Function):
@@ -115,8 +118,8 @@ def _mp_moment(k, a, b, c, delta):
 
 
 def strip_moments(a, b, c, delta):
-    """``(J_0, J_1, J_2)`` in double precision, elementwise over arrays (numpy): the engine's
-    method (``hydro/drag.rs::strip_moments`` with ``L = 1``)."""
+    """``(J_0, J_1, J_2)`` in double precision, elementwise over arrays (numpy), by the
+    engine's method (``hydro/drag.rs::strip_moments`` with ``L = 1``; see the module docs)."""
     a, b, c, delta = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (a, b, c, delta)))
     a = np.maximum(a, 0.0)
     delta = np.maximum(delta, 0.0)
