@@ -180,52 +180,63 @@ class Trig:
         ctx = self.ctx
         ks, km, z = ctx.kshift, ctx.kmask, ctx.kzero
         canon, reduce = ctx.canon, ctx.reduce
+        cget = ctx._canon.get
         squares = bool(ctx.squares)
         out: dict = {}
+        oget = out.get
         a_items = [(key & 1, (key >> 1) & km, key >> ks, c) for key, c in a.items()]
+        # (the accumulation out[key] += c, dropping zeros, is written out in place: this loop
+        # is where the derivation spends its time)
         for keyb, cb in b.items():
             kindb, kb, eb = keyb & 1, (keyb >> 1) & km, keyb >> ks
-            if kindb == COS and kb == z:
-                # b is a plain monomial: shift the exponents, keep the trig part
-                for ka_kind, ka, ea, ca in a_items:
-                    e, c = ea + eb, ca * cb
-                    if squares:
-                        e, f = reduce(e)
-                        c = c * f
-                    _acc(out, (e << ks) | (ka << 1) | ka_kind, c)
-                continue
+            pure_b = kindb == COS and kb == z
             for kinda, ka, ea, ca in a_items:
                 e, c = ea + eb, ca * cb
                 if squares:
                     e, f = reduce(e)
                     c = c * f
-                if kinda == COS and ka == z:
-                    _acc(out, (e << ks) | (kb << 1) | kindb, c)
+                if pure_b or (kinda == COS and ka == z):
+                    # one factor is a plain monomial: shift the exponents, keep the other's trig part
+                    key = (e << ks) | ((ka << 1) | kinda if pure_b else (kb << 1) | kindb)
+                    v = oget(key)
+                    if v is None:
+                        out[key] = c
+                    else:
+                        v = v + c
+                        if v:
+                            out[key] = v
+                        else:
+                            del out[key]
                     continue
                 c = c * _HALF
                 es = e << ks
-                s, ss = canon(ka + kb - z)
-                d, sd = canon(ka - kb + z)
-                if kinda == COS and kindb == COS:
-                    # cos a cos b = (cos(a - b) + cos(a + b)) / 2
-                    _acc(out, es | (d << 1), c)
-                    _acc(out, es | (s << 1), c)
-                elif kinda == SIN and kindb == SIN:
-                    # sin a sin b = (cos(a - b) - cos(a + b)) / 2
-                    _acc(out, es | (d << 1), c)
-                    _acc(out, es | (s << 1), -c)
+                x = ka + kb - z
+                r = cget(x)
+                s_, ss = r if r is not None else canon(x)
+                x = ka - kb + z
+                r = cget(x)
+                d_, sd = r if r is not None else canon(x)
+                if kinda == kindb:
+                    # cos a cos b = (cos(a - b) + cos(a + b)) / 2 ; sin a sin b = (cos(a - b) - cos(a + b)) / 2
+                    terms = ((es | (d_ << 1), c), (es | (s_ << 1), c if kinda == COS else -c))
                 elif kinda == SIN:
                     # sin a cos b = (sin(a + b) + sin(a - b)) / 2
-                    if ss:
-                        _acc(out, es | (s << 1) | 1, c if ss > 0 else -c)
-                    if sd:
-                        _acc(out, es | (d << 1) | 1, c if sd > 0 else -c)
+                    terms = ((es | (s_ << 1) | 1, c * ss), (es | (d_ << 1) | 1, c * sd))
                 else:
                     # cos a sin b = (sin(a + b) - sin(a - b)) / 2
-                    if ss:
-                        _acc(out, es | (s << 1) | 1, c if ss > 0 else -c)
-                    if sd:
-                        _acc(out, es | (d << 1) | 1, -c if sd > 0 else c)
+                    terms = ((es | (s_ << 1) | 1, c * ss), (es | (d_ << 1) | 1, -c * sd))
+                for key, cc in terms:
+                    if not cc:
+                        continue
+                    v = oget(key)
+                    if v is None:
+                        out[key] = cc
+                    else:
+                        v = v + cc
+                        if v:
+                            out[key] = v
+                        else:
+                            del out[key]
         return Trig(out, ctx)
 
     # -- calculus and structure ---------------------------------------------------------
