@@ -147,6 +147,17 @@ impl Joint {
         }
     }
 
+    /// `I S` for a spatial inertia `I` (composite or articulated): a column of `I` for a
+    /// joint about or along `z`.
+    #[inline]
+    pub fn inertia_times_s(&self, i: &Mat6) -> Vec6 {
+        match self.subspace {
+            Subspace::RevoluteZ => i.column(2).into_owned(),
+            Subspace::PrismaticZ => i.column(5).into_owned(),
+            Subspace::General => crate::spatial::mul6(i, &self.s),
+        }
+    }
+
     /// Placement of the body frame in its parent at joint position `q`:
     /// `pre · J(q + offset) · post`.
     #[inline]

@@ -5,7 +5,7 @@ use super::check_len;
 use super::rnea::{base_current, bias_force, check_fext, Terms};
 use crate::error::Result;
 use crate::model::{Data, Model};
-use crate::spatial::Vec6;
+use crate::spatial::{mul6, Vec6};
 
 /// ABA without size checks; fills `data.x, v, c, g, cv, ic (articulated), pa, u, d, uu, a, qdd`.
 ///
@@ -40,17 +40,17 @@ pub(crate) fn aba_unchecked(
     }
     for i in (0..n).rev() {
         // U_i = I^A_i S_i ;  D_i = S_iᵀ U_i + armature_i ;  u_i = τ_i - S_iᵀ p^A_i
-        let s = model.joints[i].s;
-        let u = data.ic[i] * s;
-        let d = s.dot(&u) + armature.map_or(0.0, |a| a[i]);
+        let joint = &model.joints[i];
+        let u = joint.inertia_times_s(&data.ic[i]);
+        let d = joint.project(&u) + armature.map_or(0.0, |a| a[i]);
         let uu = tau[i] - model.joints[i].project(&data.pa[i]);
         data.u[i] = u;
         data.d[i] = d;
         data.uu[i] = uu;
         if i > 0 {
             // I^a = I^A_i - U_i U_iᵀ / D_i ;  p^a = p^A_i + I^a c_i + U_i u_i / D_i
-            let ia = data.ic[i] - u * u.transpose() / d;
-            let pa = data.pa[i] + ia * data.cv[i] + u * (uu / d);
+            let ia = data.ic[i] - (u / d) * u.transpose();
+            let pa = data.pa[i] + mul6(&ia, &data.cv[i]) + u * (uu / d);
             // I^A_{i-1} += X_iᵀ I^a X_i ;  p^A_{i-1} += X_iᵀ p^a
             let ia_parent = data.x[i].inertia_to_parent(&ia);
             let pa_parent = data.x[i].force_to_parent(&pa);

@@ -16,11 +16,11 @@ pub(crate) fn crba_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
     }
     for i in (0..n).rev() {
         // F = I^c_i S_i ;  M_ii = S_iᵀ F ;  M_ji = S_jᵀ (X_{j+1}ᵀ ⋯ X_iᵀ F) for j < i
-        let mut f = data.ic[i] * model.joints[i].s;
-        data.m[(i, i)] = model.joints[i].s.dot(&f);
+        let mut f = model.joints[i].inertia_times_s(&data.ic[i]);
+        data.m[(i, i)] = model.joints[i].project(&f);
         for j in (0..i).rev() {
             f = data.x[j + 1].force_to_parent(&f);
-            let mij = model.joints[j].s.dot(&f);
+            let mij = model.joints[j].project(&f);
             data.m[(i, j)] = mij;
             data.m[(j, i)] = mij;
         }
