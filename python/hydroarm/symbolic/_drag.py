@@ -84,18 +84,25 @@ class StripMoment(sp.Function):
         return r"\mathcal{J}_{%s}\left(%s, %s, %s\right)" % (k, printer._print(a), printer._print(b), printer._print(c))
 
 
-def _closed(k: int, a, b, c, delta):
-    r0, r1 = sp.sqrt(a), sp.sqrt(a + 2 * b + c)
+def _moment(k: int, a, b, c, delta, sqrt, asinh, with_log: bool):
+    """``J_k`` on the unit interval in closed form, over SymPy (``sqrt``, ``asinh`` from
+    ``sympy``) or mpmath; ``with_log`` says whether ``delta`` is nonzero."""
+    r0, r1 = sqrt(a), sqrt(a + 2 * b + c)
     j0 = ((c + b) * r1 - b * r0) / (2 * c)
-    if delta != 0:
-        sd = sp.sqrt(delta)
-        j0 += delta / (2 * c ** sp.Rational(3, 2)) * (sp.asinh((c + b) / sd) - sp.asinh(b / sd))
+    if with_log:
+        sd = sqrt(delta)
+        j0 += delta / (2 * c * sqrt(c)) * (asinh((c + b) / sd) - asinh(b / sd))
     if k == 0:
         return j0
     j1 = (r1**3 - r0**3) / (3 * c) - b / c * j0
     if k == 1:
         return j1
     return r1**3 / (4 * c) - 5 * b / (4 * c) * j1 - a / (4 * c) * j0
+
+
+def _closed(k: int, a, b, c, delta):
+    """The closed form over SymPy expressions."""
+    return _moment(k, a, b, c, delta, sp.sqrt, sp.asinh, delta != 0)
 
 
 def _mp_moment(k, a, b, c, delta):
@@ -104,17 +111,7 @@ def _mp_moment(k, a, b, c, delta):
     delta = max(delta, mpmath.mpf(0))
     if c <= 0:
         return mpmath.sqrt(a) / (k + 1)
-    r0, r1 = mpmath.sqrt(a), mpmath.sqrt(max(a + 2 * b + c, 0))
-    j0 = ((c + b) * r1 - b * r0) / (2 * c)
-    if delta > 0:
-        sd = mpmath.sqrt(delta)
-        j0 += delta / (2 * c**1.5) * (mpmath.asinh((c + b) / sd) - mpmath.asinh(b / sd))
-    if k == 0:
-        return j0
-    j1 = (r1**3 - r0**3) / (3 * c) - b / c * j0
-    if k == 1:
-        return j1
-    return r1**3 / (4 * c) - 5 * b / (4 * c) * j1 - a / (4 * c) * j0
+    return _moment(k, a, b, c, delta, lambda x: mpmath.sqrt(max(x, 0)), mpmath.asinh, delta > 0)
 
 
 def strip_moments(a, b, c, delta):
