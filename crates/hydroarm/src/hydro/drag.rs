@@ -59,8 +59,9 @@ pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
 
 /// A Gauss–Legendre rule on [0, 1] and the Bernstein ellipse beyond which it applies.
 struct GlRule {
-    /// Squared semi-axes `((ρ + 1/ρ)/2)², ((ρ - 1/ρ)/2)²` of `E_ρ` for the rule's `ρ_min`.
-    axes2: (f64, f64),
+    /// Reciprocals of the squared semi-axes `((ρ + 1/ρ)/2)², ((ρ - 1/ρ)/2)²` of `E_ρ` for the
+    /// rule's `ρ_min`.
+    inv_axes2: (f64, f64),
     /// Nodes on [0, 1].
     u: Vec<f64>,
     /// Weights on [0, 1].
@@ -77,7 +78,7 @@ fn gl_rules() -> &'static [GlRule] {
                 let (x, w) = gauss_legendre(n);
                 let (a, b) = (0.5 * (rho + 1.0 / rho), 0.5 * (rho - 1.0 / rho));
                 GlRule {
-                    axes2: (a * a, b * b),
+                    inv_axes2: (1.0 / (a * a), 1.0 / (b * b)),
                     u: x.iter().map(|x| 0.5 * (x + 1.0)).collect(),
                     w: w.iter().map(|w| 0.5 * w).collect(),
                 }
@@ -87,6 +88,7 @@ fn gl_rules() -> &'static [GlRule] {
 }
 
 /// `J_k = ∫₀ᴸ s^k |a + s b| ds` for `k = 0, 1, 2` (see the module docs for the method).
+#[inline]
 pub fn strip_moments(a: &Vec3, b: &Vec3, l: f64) -> [f64; 3] {
     let c = b.norm_squared();
     let aa = a.norm_squared();
@@ -100,8 +102,9 @@ pub fn strip_moments(a: &Vec3, b: &Vec3, l: f64) -> [f64; 3] {
     let h2 = a.cross(b).norm_squared() * inv_c * inv_c;
     // the branch point s₀ + i h mapped to [-1, 1]: outside the rule's Bernstein ellipse
     // (x²/α² + y²/β² ≥ 1) the rule is exact to rounding
-    let (x, y2) = ((2.0 * s0 - l) / l, 4.0 * h2 / (l * l));
-    if let Some(rule) = gl_rules().iter().find(|r| x * x / r.axes2.0 + y2 / r.axes2.1 >= 1.0) {
+    let inv_l = 1.0 / l;
+    let (x, y2) = (2.0 * s0 * inv_l - 1.0, 4.0 * h2 * inv_l * inv_l);
+    if let Some(rule) = gl_rules().iter().find(|r| x * x * r.inv_axes2.0 + y2 * r.inv_axes2.1 >= 1.0) {
         // |A + sB|² = |A|² + s (2 A·B + s |B|²): no cancellation out here, where |u_n| stays
         // comparable to |A| + |B| L
         let ab2 = 2.0 * a.dot(b);
@@ -133,9 +136,10 @@ pub fn strip_moments(a: &Vec3, b: &Vec3, l: f64) -> [f64; 3] {
         0.0
     };
     let k0 = 0.5 * (t1 * r1 - t0 * r0 + log_part);
-    let k1 = (r1 * r1 * r1 - r0 * r0 * r0) / 3.0;
+    let (r0c, r1c) = (r0 * r0 * r0, r1 * r1 * r1);
+    let k1 = (r1c - r0c) * (1.0 / 3.0);
     // ∫ t² r dt = t r³/4 - h²/4 ∫ r dt
-    let k2 = (t1 * r1 * r1 * r1 - t0 * r0 * r0 * r0) / 4.0 - h2 * k0 / 4.0;
+    let k2 = 0.25 * (t1 * r1c - t0 * r0c - h2 * k0);
     let sc = c.sqrt();
     [sc * k0, sc * (k1 + s0 * k0), sc * (k2 + 2.0 * s0 * k1 + s0 * s0 * k0)]
 }
