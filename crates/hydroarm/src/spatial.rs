@@ -77,6 +77,20 @@ pub fn mul6(m: &Mat6, v: &Vec6) -> Vec6 {
     Vec6::from(out)
 }
 
+/// `m [0; x]` for a 6×6 matrix: the product with a pure linear motion (its last three columns).
+#[inline(always)]
+pub fn mul6_lin(m: &Mat6, x: &Vec3) -> Vec6 {
+    let a = m.as_slice();
+    let mut out = [0.0; 6];
+    for j in 0..3 {
+        let xj = x[j];
+        for i in 0..6 {
+            out[i] += a[6 * (j + 3) + i] * xj;
+        }
+    }
+    Vec6::from(out)
+}
+
 /// Rigid-body spatial inertia about the frame origin, from mass `m`, centre of mass `c` and
 /// the inertia tensor `ic` about the centre of mass (all in the same frame):
 /// `I = [Ic + m [c]× [c]×ᵀ, m [c]×; m [c]×ᵀ, m 1]`.
@@ -317,6 +331,8 @@ mod tests {
         let m = Mat6::from_fn(|r, c| (r * 6 + c) as f64 * 0.1 - 1.0);
         let v = Vec6::new(0.2, 0.5, -0.1, 0.3, -0.8, 0.6);
         assert!((mul6(&m, &v) - m * v).norm() < 1e-14);
+        let x = Vec3::new(0.4, -0.2, 0.9);
+        assert!((mul6_lin(&m, &x) - m * join(&Vec3::zeros(), &x)).norm() < 1e-14);
     }
 
     #[test]

@@ -5,7 +5,7 @@ use super::check_len;
 use super::rnea::{base_current, bias_force, check_fext, Terms};
 use crate::error::Result;
 use crate::model::{Data, Model};
-use crate::spatial::{mul6, Vec6};
+use crate::spatial::{join, mul6, Vec3, Vec6};
 
 /// ABA without size checks; fills `data.x, v, c, g, cv, ic (articulated), pa, u, d, uu, a, qdd`.
 ///
@@ -22,21 +22,21 @@ pub(crate) fn aba_unchecked(
     armature: Option<&[f64]>,
 ) {
     let n = model.nv();
-    let (mut v, mut g, mut c) = (Vec6::zeros(), model.gravity, base_current(model));
+    let (mut v, mut g, mut u) = (Vec6::zeros(), model.gravity, base_current(model));
     for i in 0..n {
         let joint = &model.joints[i];
         // v_i = X_i v_{i-1} + S_i q̇_i ;  c_i = v_i ×m S_i q̇_i ;  I^A_i = I_i ;  p^A_i = p_i(v_i)
         let x = joint.placement(q[i]);
         v = x.motion_to_child(&v) + joint.motion(qd[i]);
         g = x.r.tr_mul(&g);
-        c = c.map(|c| x.motion_to_child(&c));
+        u = u.map(|u| x.r.tr_mul(&u));
         data.x[i] = x;
         data.v[i] = v;
         data.g[i] = g;
-        data.c[i] = c.unwrap_or_default();
+        data.c[i] = join(&Vec3::zeros(), &u.unwrap_or_default());
         data.cv[i] = joint.cross_motion(&v, qd[i]);
         data.ic[i] = model.bodies[i].inertia;
-        data.pa[i] = bias_force(model, i, &v, c.as_ref(), &g, fext.map(|fe| &fe[i]), Terms::ALL);
+        data.pa[i] = bias_force(model, i, &v, u.as_ref(), &g, fext.map(|fe| &fe[i]), Terms::ALL);
     }
     for i in (0..n).rev() {
         // U_i = I^A_i S_i ;  D_i = S_iᵀ U_i + armature_i ;  u_i = τ_i - S_iᵀ p^A_i

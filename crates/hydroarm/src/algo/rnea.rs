@@ -10,7 +10,7 @@ use super::check_len;
 use crate::error::{Error, Result};
 use crate::hydro::cylinder_drag;
 use crate::model::{weight_wrench, Data, Model};
-use crate::spatial::{cross_force, cross_motion, join, mul6, Vec3, Vec6};
+use crate::spatial::{ang, cross_force, join, lin, mul6, mul6_lin, Vec3, Vec6};
 
 /// Which parts of the dynamics a recursion includes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -34,26 +34,27 @@ impl Terms {
 /// needs: `p_i = v ×* (I_rb v) + M_A (v ×m c) + v_r ×* (M_A v_r) - w_i - f_drag(v_r) - f_ext`,
 /// with `c = [0; u_c]` the current and `v_r = v - c` the velocity relative to the fluid.
 /// (`M_A (v ×m c)` is the rate of change of the current's body-frame components: the fluid
-/// velocity is constant in the base frame, so `ν̇_r = a + v ×m c`.) Without a current
-/// (`c = None`) the velocity terms are `v ×* ((I_rb + M_A) v)`.
+/// velocity is constant in the base frame, so `ν̇_r = a + v ×m c`, and `v ×m c = [0; ω × u_c]`.)
+/// `u` is the current `u_c` in body coordinates; without one (`None`) the velocity terms are
+/// `v ×* ((I_rb + M_A) v)`.
 #[inline(always)]
 pub(crate) fn bias_force(
     model: &Model,
     i: usize,
     v: &Vec6,
-    c: Option<&Vec6>,
+    u: Option<&Vec3>,
     g: &Vec3,
     fext: Option<&Vec6>,
     terms: Terms,
 ) -> Vec6 {
     let body = &model.bodies[i];
     let mut p = Vec6::zeros();
-    let vr = match c {
-        Some(c) => {
-            let vr = v - c;
+    let vr = match u {
+        Some(u) => {
+            let vr = join(&ang(v), &(lin(v) - u));
             if terms.velocity {
                 p += cross_force(v, &body.rigid_body.mul(v))
-                    + mul6(&body.added, &cross_motion(v, c))
+                    + mul6_lin(&body.added, &ang(v).cross(u))
                     + cross_force(&vr, &mul6(&body.added, &vr));
             }
             vr
@@ -81,10 +82,10 @@ pub(crate) fn bias_force(
     p
 }
 
-/// The current `[0; u_c]` in base coordinates, or `None` in vacuum or still water.
+/// The current `u_c` in base coordinates, or `None` in vacuum or still water.
 #[inline]
-pub(crate) fn base_current(model: &Model) -> Option<Vec6> {
-    model.fluid.filter(|f| f.current != Vec3::zeros()).map(|f| join(&Vec3::zeros(), &f.current))
+pub(crate) fn base_current(model: &Model) -> Option<Vec3> {
+    model.fluid.filter(|f| f.current != Vec3::zeros()).map(|f| f.current)
 }
 
 /// RNEA without size checks; fills `data.x, v, a, f, g, c, tau, f_base`.
@@ -100,18 +101,18 @@ pub(crate) fn rnea_unchecked(
     let n = model.nv();
     let (mut v, mut a) = (Vec6::zeros(), Vec6::zeros());
     let mut g = model.gravity;
-    let mut c = base_current(model);
+    let mut u = base_current(model);
     for i in 0..n {
         let joint = &model.joints[i];
         // X_i = X_J(q_i) ;  v_i = X_i v_{i-1} + S_i q̇_i ;  a_i = X_i a_{i-1} + S_i q̈_i + v_i ×m S_i q̇_i
         let x = joint.placement(q[i]);
         v = x.motion_to_child(&v) + joint.motion(qd[i]);
         a = x.motion_to_child(&a) + joint.motion(qdd[i]) + joint.cross_motion(&v, qd[i]);
-        // g_i = Rᵀ g_{i-1} ;  c_i = X_i c_{i-1} (the uniform current, a pure translation field)
+        // g_i = Rᵀ g_{i-1} ;  u_i = Rᵀ u_{i-1} (the uniform current, a pure translation field)
         g = x.r.tr_mul(&g);
-        c = c.map(|c| x.motion_to_child(&c));
+        u = u.map(|u| x.r.tr_mul(&u));
         // f_i = I_i a_i + p_i(v_i, v_i - c_i)
-        let mut f = bias_force(model, i, &v, c.as_ref(), &g, fext.map(|fe| &fe[i]), terms);
+        let mut f = bias_force(model, i, &v, u.as_ref(), &g, fext.map(|fe| &fe[i]), terms);
         if terms.inertia {
             let body = &model.bodies[i];
             f += if body.wet { mul6(&body.inertia, &a) } else { body.rigid_body.mul(&a) };
@@ -120,7 +121,7 @@ pub(crate) fn rnea_unchecked(
         data.v[i] = v;
         data.a[i] = a;
         data.g[i] = g;
-        data.c[i] = c.unwrap_or_default();
+        data.c[i] = join(&Vec3::zeros(), &u.unwrap_or_default());
         data.f[i] = f;
     }
     for i in (0..n).rev() {

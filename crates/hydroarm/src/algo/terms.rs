@@ -4,7 +4,7 @@ use super::rnea::{base_current, check_state};
 use crate::error::Result;
 use crate::hydro::cylinder_drag;
 use crate::model::{weight_wrench, Data, Model};
-use crate::spatial::{cross_force, cross_motion, Vec6};
+use crate::spatial::{cross_force, cross_motion, join, Vec3, Vec6};
 
 /// Names of the parts, in the order of [`TorqueTerms::parts`].
 pub const TERM_NAMES: [&str; 7] =
@@ -28,7 +28,7 @@ pub fn torque_terms(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: 
     let n = model.nv();
     let mut forces = vec![[Vec6::zeros(); 7]; n];
     let (mut v, mut aq, mut av) = (Vec6::zeros(), Vec6::zeros(), Vec6::zeros());
-    let (mut g, mut c) = (model.gravity, base_current(model).unwrap_or_default());
+    let (mut g, mut u) = (model.gravity, base_current(model).unwrap_or_default());
     for i in 0..n {
         let joint = &model.joints[i];
         let body = &model.bodies[i];
@@ -39,7 +39,8 @@ pub fn torque_terms(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: 
         aq = x.motion_to_child(&aq) + joint.s * qdd[i];
         av = x.motion_to_child(&av) + cross_motion(&v, &vj);
         g = x.r.transpose() * g;
-        c = x.motion_to_child(&c);
+        u = x.r.tr_mul(&u);
+        let c = join(&Vec3::zeros(), &u);
         data.x[i] = x;
         let a = aq + av;
         let vr = v - c;
