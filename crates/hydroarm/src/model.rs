@@ -250,9 +250,7 @@ pub struct BodyDynamics {
     pub payload: Mat6,
     /// Added-mass matrix `M_A` (zero in vacuum).
     pub added: Mat6,
-    /// `rigid + payload`: the rigid part used in the velocity terms.
-    pub rigid_total: Mat6,
-    /// The same in compact form, for the recursions' products.
+    /// `rigid + payload` in compact form, for the recursions' products with a dry body.
     pub rigid_body: RigidInertia,
     /// Whether the body has added mass (a wet link).
     pub wet: bool,
@@ -387,15 +385,13 @@ impl Model {
                     weight.0 + payload_weight.0 - buoyancy.0 - payload_buoyancy.0,
                     weight.1 + payload_weight.1 - buoyancy.1 - payload_buoyancy.1,
                 );
-                let rigid_total = rigid + payload;
                 BodyDynamics {
                     rigid,
                     payload,
                     added,
-                    rigid_total,
                     rigid_body,
                     wet: added != Mat6::zeros(),
-                    inertia: rigid_total + added,
+                    inertia: rigid + payload + added,
                     weight,
                     payload_weight,
                     buoyancy,

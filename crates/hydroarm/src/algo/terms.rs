@@ -38,7 +38,7 @@ pub fn torque_terms(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: 
         v = x.motion_to_child(&v) + vj;
         aq = x.motion_to_child(&aq) + joint.s * qdd[i];
         av = x.motion_to_child(&av) + cross_motion(&v, &vj);
-        g = x.r.transpose() * g;
+        g = x.r.tr_mul(&g);
         u = x.r.tr_mul(&u);
         let c = join(&Vec3::zeros(), &u);
         data.x[i] = x;
