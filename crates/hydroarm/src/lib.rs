@@ -25,6 +25,7 @@ pub mod algo;
 pub mod error;
 pub mod hydro;
 pub mod io;
+pub mod lanes;
 pub mod model;
 pub mod sim;
 pub mod spatial;

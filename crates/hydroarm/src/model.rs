@@ -8,7 +8,9 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result};
 use crate::hydro::{cylinder_added_mass, Cylinder, Fluid};
-use crate::spatial::{join, rigid_inertia, Mat3, Mat6, Pose, RigidInertia, Vec3, Vec6};
+use crate::lanes::spatial::{fma, Pose as LPose, M3, S6, V3};
+use crate::lanes::Real;
+use crate::spatial::{join, rigid_inertia, skew, Mat3, Mat6, Pose, RigidInertia, Vec3, Vec6};
 
 /// Joint type.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -120,31 +122,19 @@ impl Joint {
     /// `S x`: the body's spatial velocity (or acceleration) from a joint rate (acceleration) `x`.
     #[inline]
     pub fn motion(&self, x: f64) -> Vec6 {
-        match self.subspace {
-            Subspace::RevoluteZ => Vec6::new(0.0, 0.0, x, 0.0, 0.0, 0.0),
-            Subspace::PrismaticZ => Vec6::new(0.0, 0.0, 0.0, 0.0, 0.0, x),
-            Subspace::General => self.s * x,
-        }
+        self.motion_t(x).into()
     }
 
     /// `v ×m (S q̇)`: the velocity-product acceleration of the joint's own motion.
     #[inline]
     pub fn cross_motion(&self, v: &Vec6, qd: f64) -> Vec6 {
-        match self.subspace {
-            Subspace::RevoluteZ => Vec6::new(v[1] * qd, -v[0] * qd, 0.0, v[4] * qd, -v[3] * qd, 0.0),
-            Subspace::PrismaticZ => Vec6::new(0.0, 0.0, 0.0, v[1] * qd, -v[0] * qd, 0.0),
-            Subspace::General => crate::spatial::cross_motion(v, &(self.s * qd)),
-        }
+        self.cross_motion_t(&S6::from(v), qd).into()
     }
 
     /// `Sᵀ f`: the joint torque (force) that a body force `f` needs.
     #[inline]
     pub fn project(&self, f: &Vec6) -> f64 {
-        match self.subspace {
-            Subspace::RevoluteZ => f[2],
-            Subspace::PrismaticZ => f[5],
-            Subspace::General => self.s.dot(f),
-        }
+        self.project_t(&S6::from(f))
     }
 
     /// `I S` for a spatial inertia `I` (composite or articulated): a column of `I` for a
@@ -162,24 +152,81 @@ impl Joint {
     /// `pre · J(q + offset) · post`.
     #[inline]
     pub fn placement(&self, q: f64) -> Pose {
-        let x = q + self.offset;
+        self.placement_t(q).into()
+    }
+
+    /// [`motion`](Self::motion) over any [`Real`].
+    #[inline(always)]
+    pub(crate) fn motion_t<T: Real>(&self, x: T) -> S6<T> {
+        let z = T::zero();
+        match self.subspace {
+            Subspace::RevoluteZ => S6::new(V3::new(z, z, x), V3::zero()),
+            Subspace::PrismaticZ => S6::new(V3::zero(), V3::new(z, z, x)),
+            Subspace::General => S6::splat(&self.s).scale(x),
+        }
+    }
+
+    /// [`cross_motion`](Self::cross_motion) over any [`Real`].
+    #[inline(always)]
+    pub(crate) fn cross_motion_t<T: Real>(&self, v: &S6<T>, qd: T) -> S6<T> {
+        let z = T::zero();
+        let (w, l) = (&v.w.0, &v.v.0);
+        match self.subspace {
+            Subspace::RevoluteZ => S6::new(V3::new(w[1] * qd, -(w[0] * qd), z), V3::new(l[1] * qd, -(l[0] * qd), z)),
+            Subspace::PrismaticZ => S6::new(V3::zero(), V3::new(w[1] * qd, -(w[0] * qd), z)),
+            Subspace::General => v.cross_motion(&S6::splat(&self.s).scale(qd)),
+        }
+    }
+
+    /// [`project`](Self::project) over any [`Real`].
+    #[inline(always)]
+    pub(crate) fn project_t<T: Real>(&self, f: &S6<T>) -> T {
+        match self.subspace {
+            Subspace::RevoluteZ => f.w.0[2],
+            Subspace::PrismaticZ => f.v.0[2],
+            Subspace::General => f.dot_c(&self.s),
+        }
+    }
+
+    /// [`placement`](Self::placement) over any [`Real`].
+    #[inline(always)]
+    pub(crate) fn placement_t<T: Real>(&self, q: T) -> LPose<T> {
+        let x = q + T::splat(self.offset);
         // pre · J(x)
         let moved = match self.kind {
             JointKind::Revolute if self.axis_is_z => {
                 // pre.r · Rz(x): turn the first two columns of pre.r by x
                 let (s, c) = x.sin_cos();
-                let r = &self.pre.r;
-                let (c0, c1) = (r.column(0), r.column(1));
-                Pose { r: Mat3::from_columns(&[c * c0 + s * c1, c * c1 - s * c0, r.column(2).into()]), p: self.pre.p }
+                let (c0, c1) = (V3::<T>::splat(&self.pre.r.column(0).into()), V3::splat(&self.pre.r.column(1).into()));
+                LPose {
+                    r: M3::from_columns(c1.scale_add(s, &c0.scale(c)), c0.scale(-s) + c1.scale(c), V3::splat(&self.pre.r.column(2).into())),
+                    p: V3::splat(&self.pre.p),
+                }
             }
-            JointKind::Revolute => self.pre.then(&Pose::rot_axis(&self.axis, x)),
-            JointKind::Prismatic => Pose { r: self.pre.r, p: self.pre.p + self.pre.r * (x * self.axis) },
+            JointKind::Revolute => {
+                // pre.r (1 + s K + (1 - c) K²), K = [axis]×
+                let (s, c) = x.sin_cos();
+                let k = skew(&self.axis);
+                let (r0, r1, r2) = (self.pre.r, self.pre.r * k, self.pre.r * k * k);
+                let omc = T::splat(1.0) - c;
+                let r = M3(std::array::from_fn(|j| {
+                    std::array::from_fn(|i| {
+                        fma(T::splat(r2[(i, j)]), omc, fma(T::splat(r1[(i, j)]), s, T::splat(r0[(i, j)])))
+                    })
+                }));
+                LPose { r, p: V3::splat(&self.pre.p) }
+            }
+            JointKind::Prismatic => {
+                LPose { r: M3::splat(&self.pre.r), p: V3::splat(&(self.pre.r * self.axis)).scale_add(x, &V3::splat(&self.pre.p)) }
+            }
         };
         // · post
+        let p = moved.p + moved.r.mul(&V3::splat(&self.post.p));
         if self.post_is_translation {
-            Pose { r: moved.r, p: moved.p + moved.r * self.post.p }
+            LPose { r: moved.r, p }
         } else {
-            moved.then(&self.post)
+            let post = M3::<T>::splat(&self.post.r);
+            LPose { r: M3::from_columns(moved.r.mul(&post.col(0)), moved.r.mul(&post.col(1)), moved.r.mul(&post.col(2))), p }
         }
     }
 }
@@ -448,6 +495,8 @@ pub struct Data {
     pub cv: Vec<Vec6>,
     /// Joint accelerations (aba).
     pub qdd: DVector<f64>,
+    /// The recursion's own workspace (rnea).
+    pub(crate) work: crate::algo::rnea::RneaWork<f64>,
 }
 
 impl Data {
@@ -472,6 +521,7 @@ impl Data {
             uu: vec![0.0; n],
             cv: vec![Vec6::zeros(); n],
             qdd: DVector::zeros(n),
+            work: vec![(LPose { r: M3([[0.0; 3]; 3]), p: V3([0.0; 3]) }, S6::zero()); n],
         }
     }
 }

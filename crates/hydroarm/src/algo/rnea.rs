@@ -8,9 +8,11 @@
 
 use super::check_len;
 use crate::error::{Error, Result};
-use crate::hydro::cylinder_drag;
-use crate::model::{weight_wrench, Data, Model};
-use crate::spatial::{ang, cross_force, join, lin, mul6, mul6_lin, Vec3, Vec6};
+use crate::hydro::drag::cylinder_drag_t;
+use crate::lanes::spatial::{mul6_c, mul6_lin_c, mul_rigid_c, Pose as LPose, S6, V3};
+use crate::lanes::Real;
+use crate::model::{Data, Model};
+use crate::spatial::{join, Vec3, Vec6};
 
 /// Which parts of the dynamics a recursion includes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -37,7 +39,7 @@ impl Terms {
 /// velocity is constant in the base frame, so `ν̇_r = a + v ×m c`, and `v ×m c = [0; ω × u_c]`.)
 /// `u` is the current `u_c` in body coordinates; without one (`None`) the velocity terms are
 /// `v ×* ((I_rb + M_A) v)`.
-#[inline(always)]
+#[inline]
 pub(crate) fn bias_force(
     model: &Model,
     i: usize,
@@ -47,45 +49,178 @@ pub(crate) fn bias_force(
     fext: Option<&Vec6>,
     terms: Terms,
 ) -> Vec6 {
+    let u = u.map(|u| V3::from(*u));
+    bias_force_t(model, i, &S6::from(v), u.as_ref(), &V3::from(*g), fext.map(S6::from), terms).into()
+}
+
+/// `acc += t`, where an empty sum is `None` (so that nothing is added to a zero).
+#[inline(always)]
+fn accumulate<T: Real>(acc: &mut Option<S6<T>>, t: S6<T>) {
+    *acc = Some(match acc.take() {
+        Some(p) => p + t,
+        None => t,
+    });
+}
+
+/// [`bias_force`] over any [`Real`].
+#[inline(always)]
+pub(crate) fn bias_force_t<T: Real>(
+    model: &Model,
+    i: usize,
+    v: &S6<T>,
+    u: Option<&V3<T>>,
+    g: &V3<T>,
+    fext: Option<S6<T>>,
+    terms: Terms,
+) -> S6<T> {
     let body = &model.bodies[i];
-    let mut p = Vec6::zeros();
+    let mut p = None;
     let vr = match u {
         Some(u) => {
-            let vr = join(&ang(v), &(lin(v) - u));
+            let vr = S6::new(v.w, v.v - *u);
             if terms.velocity {
-                p += cross_force(v, &body.rigid_body.mul(v))
-                    + mul6_lin(&body.added, &ang(v).cross(u))
-                    + cross_force(&vr, &mul6(&body.added, &vr));
+                accumulate(&mut p, v.cross_force(&mul_rigid_c(&body.rigid_body, v)));
+                accumulate(&mut p, mul6_lin_c(&body.added, &v.w.cross(u)));
+                accumulate(&mut p, vr.cross_force(&mul6_c(&body.added, &vr)));
             }
             vr
         }
         None => {
             if terms.velocity {
                 // (I_rb + M_A) v, in one product when the body is wet
-                let h = if body.wet { mul6(&body.inertia, v) } else { body.rigid_body.mul(v) };
-                p += cross_force(v, &h);
+                let h = if body.wet { mul6_c(&body.inertia, v) } else { mul_rigid_c(&body.rigid_body, v) };
+                accumulate(&mut p, v.cross_force(&h));
             }
             *v
         }
     };
     if let (true, Some(fluid)) = (terms.drag, &model.fluid) {
         for cyl in &model.links[i].cylinders {
-            p -= cylinder_drag(cyl, &vr, fluid.density, fluid.kinematic_viscosity);
+            accumulate(&mut p, -cylinder_drag_t(cyl, &vr, fluid.density, fluid.kinematic_viscosity));
         }
     }
     if terms.gravity {
-        p -= weight_wrench(body.net, g);
+        // -[h × g; m g] for the net (weight minus buoyancy) mass m and first moment h
+        let (m, h) = body.net;
+        accumulate(&mut p, S6::new(g.cross(&V3::splat(&h)), g.scale(T::splat(-m))));
     }
     if let Some(f) = fext {
-        p -= f;
+        accumulate(&mut p, -f);
     }
-    p
+    p.unwrap_or_else(S6::zero)
 }
 
 /// The current `u_c` in base coordinates, or `None` in vacuum or still water.
 #[inline]
 pub(crate) fn base_current(model: &Model) -> Option<Vec3> {
     model.fluid.filter(|f| f.current != Vec3::zeros()).map(|f| f.current)
+}
+
+/// What a caller of [`rnea_t`] keeps of each body besides the torques (the scalar path
+/// fills [`Data`]; a batch keeps nothing).
+pub(crate) trait Record<T: Real> {
+    /// Body `i`'s placement, velocity, acceleration, gravity and current (forward pass).
+    fn body(&mut self, i: usize, x: &LPose<T>, v: &S6<T>, a: &S6<T>, g: &V3<T>, u: Option<&V3<T>>);
+    /// The force transmitted to body `i` through joint `i` (backward pass).
+    fn force(&mut self, i: usize, f: &S6<T>);
+    /// The force the base applies to body 0, base coordinates.
+    fn base(&mut self, f: &S6<T>);
+}
+
+/// Keep nothing.
+pub(crate) struct Nothing;
+
+impl<T: Real> Record<T> for Nothing {
+    #[inline(always)]
+    fn body(&mut self, _: usize, _: &LPose<T>, _: &S6<T>, _: &S6<T>, _: &V3<T>, _: Option<&V3<T>>) {}
+    #[inline(always)]
+    fn force(&mut self, _: usize, _: &S6<T>) {}
+    #[inline(always)]
+    fn base(&mut self, _: &S6<T>) {}
+}
+
+/// Fill a [`Data`]'s per-body fields.
+struct Fill<'d>(&'d mut Data);
+
+impl Record<f64> for Fill<'_> {
+    #[inline(always)]
+    fn body(&mut self, i: usize, x: &LPose<f64>, v: &S6<f64>, a: &S6<f64>, g: &V3<f64>, u: Option<&V3<f64>>) {
+        let d = &mut *self.0;
+        d.x[i] = (*x).into();
+        d.v[i] = (*v).into();
+        d.a[i] = (*a).into();
+        d.g[i] = (*g).into();
+        d.c[i] = join(&Vec3::zeros(), &u.map_or(Vec3::zeros(), |u| (*u).into()));
+    }
+    #[inline(always)]
+    fn force(&mut self, i: usize, f: &S6<f64>) {
+        self.0.f[i] = (*f).into();
+    }
+    #[inline(always)]
+    fn base(&mut self, f: &S6<f64>) {
+        self.0.f_base = (*f).into();
+    }
+}
+
+/// Workspace of [`rnea_t`]: each body's placement and force, `n` entries.
+pub(crate) type RneaWork<T> = Vec<(LPose<T>, S6<T>)>;
+
+/// The recursion, over any [`Real`] (one state, or a state per lane): the torques `tau` of
+/// the parts selected by `terms`, with `fext(i)` the external wrench on body `i`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn rnea_t<T: Real, R: Record<T>>(
+    model: &Model,
+    q: &[T],
+    qd: &[T],
+    qdd: &[T],
+    fext: impl Fn(usize) -> Option<S6<T>>,
+    terms: Terms,
+    work: &mut [(LPose<T>, S6<T>)],
+    tau: &mut [T],
+    rec: &mut R,
+) {
+    let n = model.nv();
+    let mut v = S6::zero();
+    let mut a = S6::zero();
+    let mut g = V3::splat(&model.gravity);
+    let mut u = base_current(model).map(|u| V3::splat(&u));
+    for i in 0..n {
+        let joint = &model.joints[i];
+        // X_i = X_J(q_i) ;  v_i = X_i v_{i-1} + S_i q̇_i ;  a_i = X_i a_{i-1} + S_i q̈_i + v_i ×m S_i q̇_i
+        // (the base is still: for body 0, v_0 = S_0 q̇_0 and a_0 = S_0 q̈_0)
+        let x = joint.placement_t(q[i]);
+        if i == 0 {
+            v = joint.motion_t(qd[0]);
+            a = joint.motion_t(qdd[0]);
+        } else {
+            v = x.motion_to_child(&v) + joint.motion_t(qd[i]);
+            a = x.motion_to_child(&a) + joint.motion_t(qdd[i]) + joint.cross_motion_t(&v, qd[i]);
+        }
+        // g_i = Rᵀ g_{i-1} ;  u_i = Rᵀ u_{i-1} (the uniform current, a pure translation field)
+        g = x.r.tr_mul(&g);
+        u = u.map(|u| x.r.tr_mul(&u));
+        // f_i = I_i a_i + p_i(v_i, v_i - c_i)
+        let mut f = bias_force_t(model, i, &v, u.as_ref(), &g, fext(i), terms);
+        if terms.inertia {
+            let body = &model.bodies[i];
+            f += if body.wet { mul6_c(&body.inertia, &a) } else { mul_rigid_c(&body.rigid_body, &a) };
+        }
+        rec.body(i, &x, &v, &a, &g, u.as_ref());
+        work[i] = (x, f);
+    }
+    for i in (0..n).rev() {
+        // τ_i = S_iᵀ f_i ;  f_{i-1} += X_iᵀ f_i
+        let (x, f) = work[i];
+        tau[i] = model.joints[i].project_t(&f);
+        rec.force(i, &f);
+        let f_parent = x.force_to_parent(&f);
+        if i > 0 {
+            work[i - 1].1 += f_parent;
+        } else {
+            rec.base(&f_parent);
+        }
+    }
 }
 
 /// RNEA without size checks; fills `data.x, v, a, f, g, c, tau, f_base`.
@@ -98,42 +233,12 @@ pub(crate) fn rnea_unchecked(
     fext: Option<&[Vec6]>,
     terms: Terms,
 ) {
-    let n = model.nv();
-    let (mut v, mut a) = (Vec6::zeros(), Vec6::zeros());
-    let mut g = model.gravity;
-    let mut u = base_current(model);
-    for i in 0..n {
-        let joint = &model.joints[i];
-        // X_i = X_J(q_i) ;  v_i = X_i v_{i-1} + S_i q̇_i ;  a_i = X_i a_{i-1} + S_i q̈_i + v_i ×m S_i q̇_i
-        let x = joint.placement(q[i]);
-        v = x.motion_to_child(&v) + joint.motion(qd[i]);
-        a = x.motion_to_child(&a) + joint.motion(qdd[i]) + joint.cross_motion(&v, qd[i]);
-        // g_i = Rᵀ g_{i-1} ;  u_i = Rᵀ u_{i-1} (the uniform current, a pure translation field)
-        g = x.r.tr_mul(&g);
-        u = u.map(|u| x.r.tr_mul(&u));
-        // f_i = I_i a_i + p_i(v_i, v_i - c_i)
-        let mut f = bias_force(model, i, &v, u.as_ref(), &g, fext.map(|fe| &fe[i]), terms);
-        if terms.inertia {
-            let body = &model.bodies[i];
-            f += if body.wet { mul6(&body.inertia, &a) } else { body.rigid_body.mul(&a) };
-        }
-        data.x[i] = x;
-        data.v[i] = v;
-        data.a[i] = a;
-        data.g[i] = g;
-        data.c[i] = join(&Vec3::zeros(), &u.unwrap_or_default());
-        data.f[i] = f;
-    }
-    for i in (0..n).rev() {
-        // τ_i = S_iᵀ f_i ;  f_{i-1} += X_iᵀ f_i
-        data.tau[i] = model.joints[i].project(&data.f[i]);
-        let f_parent = data.x[i].force_to_parent(&data.f[i]);
-        if i > 0 {
-            data.f[i - 1] += f_parent;
-        } else {
-            data.f_base = f_parent;
-        }
-    }
+    let mut work = std::mem::take(&mut data.work);
+    let mut tau = std::mem::take(&mut data.tau);
+    let fext = |i: usize| fext.map(|fe| S6::from(&fe[i]));
+    rnea_t(model, q, qd, qdd, fext, terms, &mut work, tau.as_mut_slice(), &mut Fill(data));
+    data.work = work;
+    data.tau = tau;
 }
 
 /// Check optional external wrenches: one per body, finite.

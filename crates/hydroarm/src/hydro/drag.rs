@@ -22,12 +22,15 @@
 use std::sync::OnceLock;
 
 use super::{dnv_cd_infinite, dnv_length_factor, Cylinder, DragCoefficient};
-use crate::spatial::{ang, join, lin, Vec3, Vec6};
+use crate::lanes::spatial::{fma, S6, V3};
+use crate::lanes::Real;
+use crate::spatial::{Vec3, Vec6};
 
 /// `(ρ_min, n)`: `n` Gauss–Legendre nodes integrate to 1e-17 (`(64/15) ρ⁻²ⁿ/(ρ²-1)`) when the
 /// Bernstein parameter of the branch points is at least `ρ_min`; the first row that applies
-/// is used, and below the last the closed form.
-const GL_RULES: [(f64, usize); 5] = [(57.95, 4), (18.18, 6), (9.55, 8), (4.78, 12), (3.31, 16)];
+/// is used, and below the last the closed form. Two rules only: a batch evaluates, for its
+/// lanes, every method that one of them needs.
+const GL_RULES: [(f64, usize); 2] = [(57.95, 4), (9.55, 8)];
 
 /// Gauss–Legendre nodes and weights on [-1, 1], by Newton's method on `P_n` (n ≥ 1).
 pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
@@ -90,58 +93,79 @@ fn gl_rules() -> &'static [GlRule] {
 /// `J_k = ∫₀ᴸ s^k |a + s b| ds` for `k = 0, 1, 2` (see the module docs for the method).
 #[inline]
 pub fn strip_moments(a: &Vec3, b: &Vec3, l: f64) -> [f64; 3] {
-    let c = b.norm_squared();
-    let aa = a.norm_squared();
-    if c * l * l <= (1e-300f64).max(f64::EPSILON * f64::EPSILON * aa) {
-        // B = 0 to rounding: |u_n| = |A| all along
-        let na = aa.sqrt();
-        return [na * l, na * l * l / 2.0, na * l * l * l / 3.0];
+    strip_moments_t::<f64>(&V3::from(*a), &V3::from(*b), l, 1.0 / l)
+}
+
+/// [`strip_moments`] over any [`Real`], lane by lane (`inv_l = 1 / l`): each lane takes its
+/// own method, and each method is evaluated when some lane needs it.
+#[inline(always)]
+pub(crate) fn strip_moments_t<T: Real>(a: &V3<T>, b: &V3<T>, l: T, inv_l: T) -> [T; 3] {
+    let zero = T::zero();
+    let c = b.norm2();
+    let aa = a.norm2();
+    // B = 0 to rounding: |u_n| = |A| all along
+    let b_zero = (c * l * l).le((aa * T::splat(f64::EPSILON * f64::EPSILON)).max(T::splat(1e-300)));
+    let na = aa.sqrt();
+    let mut j = [na * l, na * l * l * T::splat(0.5), na * l * l * l * T::splat(1.0 / 3.0)];
+    if T::all(b_zero) {
+        return j;
     }
-    let inv_c = 1.0 / c;
-    let s0 = -a.dot(b) * inv_c;
-    let h2 = a.cross(b).norm_squared() * inv_c * inv_c;
-    // the branch point s₀ + i h mapped to [-1, 1]: outside the rule's Bernstein ellipse
+    let mut done = b_zero;
+    let inv_c = T::splat(1.0) / c;
+    let ab = a.dot(b);
+    let s0 = -(ab * inv_c);
+    let h2 = a.cross(b).norm2() * inv_c * inv_c;
+    // the branch point s₀ + i h mapped to [-1, 1]: outside a rule's Bernstein ellipse
     // (x²/α² + y²/β² ≥ 1) the rule is exact to rounding
-    let inv_l = 1.0 / l;
-    let (x, y2) = (2.0 * s0 * inv_l - 1.0, 4.0 * h2 * inv_l * inv_l);
-    if let Some(rule) = gl_rules().iter().find(|r| x * x * r.inv_axes2.0 + y2 * r.inv_axes2.1 >= 1.0) {
+    let x = fma(T::splat(2.0) * s0, inv_l, T::splat(-1.0));
+    let y2 = T::splat(4.0) * h2 * inv_l * inv_l;
+    for rule in gl_rules() {
+        let outside = (x * x).scale(rule.inv_axes2.0) + y2.scale(rule.inv_axes2.1);
+        let take = T::and(T::not(done), outside.ge(T::splat(1.0)));
+        if !T::any(take) {
+            continue;
+        }
         // |A + sB|² = |A|² + s (2 A·B + s |B|²): no cancellation out here, where |u_n| stays
         // comparable to |A| + |B| L
-        let ab2 = 2.0 * a.dot(b);
-        let mut j = [0.0; 3];
+        let ab2 = ab + ab;
+        let mut g = [zero; 3];
         for (ui, wi) in rule.u.iter().zip(&rule.w) {
-            let s = l * ui;
-            let f = (aa + s * (ab2 + s * c)).max(0.0).sqrt() * wi * l;
-            j[0] += f;
-            j[1] += f * s;
-            j[2] += f * s * s;
+            let s = l.scale(*ui);
+            let f = fma(s, fma(s, c, ab2), aa).max(zero).sqrt() * l.scale(*wi);
+            g[0] += f;
+            g[1] = fma(f, s, g[1]);
+            g[2] = fma(f * s, s, g[2]);
         }
-        return j;
+        for k in 0..3 {
+            j[k] = T::select(take, g[k], j[k]);
+        }
+        done = T::or(done, take);
+        if T::all(done) {
+            return j;
+        }
     }
     // Closed form in t = s - s₀, t ∈ [t₀, t₁] = [-s₀, L - s₀]; |A + sB| = √c r(t), r = √(t² + h²)
     let (t0, t1) = (-s0, l - s0);
-    let (r0, r1) = ((t0 * t0 + h2).sqrt(), (t1 * t1 + h2).sqrt());
+    let (r0, r1) = (fma(t0, t0, h2).sqrt(), fma(t1, t1, h2).sqrt());
     // ∫ r dt = ½ [t r]  + ½ h² (asinh(t₁/h) - asinh(t₀/h)), the asinh difference as one log of
-    // sums of positive terms (asinh(t/h) = ±ln((|t| + r)/h))
-    let log_part = if h2 > 0.0 {
-        let d = if t0 >= 0.0 {
-            ((t1 + r1) / (t0 + r0)).ln()
-        } else if t1 <= 0.0 {
-            ((r0 - t0) / (r1 - t1)).ln()
-        } else {
-            ((t1 + r1) * (r0 - t0) / h2).ln()
-        };
-        h2 * d
-    } else {
-        0.0
-    };
-    let k0 = 0.5 * (t1 * r1 - t0 * r0 + log_part);
+    // a ratio of sums of positive terms (asinh(t/h) = ±ln((|t| + r)/h)); below h² = 1e-300 the
+    // log term is under 1e-297 and dropped
+    let right = t0.ge(zero); // the whole cylinder past the point of least speed
+    let left = t1.le(zero); // the whole cylinder before it
+    let num = T::select(right, t1 + r1, T::select(left, r0 - t0, (t1 + r1) * (r0 - t0)));
+    let den = T::select(right, t0 + r0, T::select(left, r1 - t1, h2));
+    let log_part = T::select(h2.ge(T::splat(1e-300)), h2 * (num / den).ln(), zero);
+    let k0 = T::splat(0.5) * (t1 * r1 - t0 * r0 + log_part);
     let (r0c, r1c) = (r0 * r0 * r0, r1 * r1 * r1);
-    let k1 = (r1c - r0c) * (1.0 / 3.0);
+    let k1 = (r1c - r0c) * T::splat(1.0 / 3.0);
     // ∫ t² r dt = t r³/4 - h²/4 ∫ r dt
-    let k2 = 0.25 * (t1 * r1c - t0 * r0c - h2 * k0);
+    let k2 = T::splat(0.25) * (t1 * r1c - t0 * r0c - h2 * k0);
     let sc = c.sqrt();
-    [sc * k0, sc * (k1 + s0 * k0), sc * (k2 + 2.0 * s0 * k1 + s0 * s0 * k0)]
+    let closed = [sc * k0, sc * fma(s0, k0, k1), sc * fma(s0, fma(s0, k0, k1 + k1), k2)];
+    for k in 0..3 {
+        j[k] = T::select(done, j[k], closed[k]);
+    }
+    j
 }
 
 /// Drag coefficient of `cyl` at the root-mean-square normal speed `u_rms`.
@@ -162,34 +186,43 @@ fn drag_coefficient(cyl: &Cylinder, u_rms: f64, nu: f64) -> f64 {
 /// `-½ ρ Cf π D |u_a| u_a` per unit length (the axial relative speed `u_a = u·e` is the same
 /// all along a rigid cylinder). `nu` is the kinematic viscosity (for `Cd` from `Re`).
 pub fn cylinder_drag(cyl: &Cylinder, vr: &Vec6, density: f64, nu: f64) -> Vec6 {
-    let (w, v) = (ang(vr), lin(vr));
-    let e = cyl.axis;
+    cylinder_drag_t::<f64>(cyl, &S6::from(vr), density, nu).into()
+}
+
+/// [`cylinder_drag`] over any [`Real`]: the same cylinder, a velocity per lane.
+#[inline(always)]
+pub(crate) fn cylinder_drag_t<T: Real>(cyl: &Cylinder, vr: &S6<T>, density: f64, nu: f64) -> S6<T> {
+    let (w, v) = (&vr.w, &vr.v);
+    let e = V3::splat(&cyl.axis);
+    let from = V3::splat(&cyl.from);
     let l = cyl.length;
-    let u0 = v + w.cross(&cyl.from);
+    let u0 = *v + w.cross(&from);
     let ua = u0.dot(&e);
-    let a = u0 - ua * e;
+    let a = u0 - e.scale(ua);
     let b = w.cross(&e);
-    let cd = match cyl.cd {
-        DragCoefficient::Fixed(cd) => cd,
-        DragCoefficient::Dnv => {
-            // mean of |A + sB|² over the length
-            let ms = a.norm_squared() + a.dot(&b) * l + b.norm_squared() * l * l / 3.0;
-            drag_coefficient(cyl, ms.max(0.0).sqrt(), nu)
-        }
-    };
-    let k = 0.5 * density * cd * cyl.diameter;
-    let j = strip_moments(&a, &b, l);
-    let f_normal = -k * (a * j[0] + b * j[1]);
-    let first_moment = -k * (a * j[1] + b * j[2]);
-    let f_axial =
-        -0.5 * density * cyl.cf * std::f64::consts::PI * cyl.diameter * ua.abs() * ua * l * e;
-    let f = f_normal + f_axial;
-    join(&(cyl.from.cross(&f) + e.cross(&first_moment)), &f)
+    let k = T::splat(-0.5 * density * cyl.diameter)
+        * match cyl.cd {
+            DragCoefficient::Fixed(cd) => T::splat(cd),
+            DragCoefficient::Dnv => {
+                // from the mean of |A + sB|² over the length, lane by lane (table look-ups)
+                let ms = a.norm2() + a.dot(&b).scale(l) + b.norm2().scale(l * l / 3.0);
+                T::from_fn(|i| drag_coefficient(cyl, ms.lane(i).max(0.0).sqrt(), nu))
+            }
+        };
+    let j = strip_moments_t(&a, &b, T::splat(l), T::splat(1.0 / l));
+    let mut f = (a.scale(j[0]) + b.scale(j[1])).scale(k);
+    let first_moment = (a.scale(j[1]) + b.scale(j[2])).scale(k);
+    if cyl.cf != 0.0 {
+        let kf = -0.5 * density * cyl.cf * std::f64::consts::PI * cyl.diameter * l;
+        f = e.scale(ua.abs() * ua.scale(kf)) + f;
+    }
+    S6::new(from.cross(&f) + e.cross(&first_moment), f)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::spatial::{ang, join};
 
     /// High-resolution reference: split at the point of least normal speed, grade panels
     /// geometrically towards it, 20-point Gauss–Legendre on each.
@@ -254,6 +287,24 @@ mod tests {
             let s_star = l * (1.5 * rng.next() + 0.5);
             let a = -s_star * b + rng.vec() * 0.1f64.powi((4.0 * rng.next().abs()) as i32);
             check(a, b, l);
+        }
+    }
+
+    #[test]
+    fn every_method_near_its_boundaries() {
+        // branch points s₀ + i h swept across the rules' ellipses (ρ from 1 to 100), so that
+        // each method is tested where it takes over from the next
+        let l = 0.4;
+        let b = Vec3::new(0.0, 1.7, 0.0);
+        for k in 0..=400 {
+            let dist = 0.5 * l * 1.02f64.powi(k) - 0.5 * l; // from the nearer end
+            for (side, h) in [(1.0, 0.0), (1.0, 0.3), (-1.0, 0.05), (0.0, 1.0)] {
+                let s0 = if side > 0.0 { l + dist } else if side < 0.0 { -dist } else { 0.5 * l };
+                let h = if side == 0.0 { dist + 1e-3 } else { h * dist };
+                // A + s B = B (s - s₀) + h |B| n with n ⟂ B
+                let a = -s0 * b + Vec3::new(0.0, 0.0, h * b.norm());
+                check(a, b, l);
+            }
         }
     }
 

@@ -1,0 +1,348 @@
+//! The recursions' scalar type: one `f64`, or several states at once in SIMD lanes.
+//!
+//! The batch kernels evaluate [`LANES`](Real::LANES) states side by side: every quantity of
+//! the recursion is a lane vector (structure of arrays), and every operation acts on all
+//! lanes. The same generic code runs on plain `f64` for one state, so there is one recursion.
+//!
+//! The lane types are plain arrays with element-wise operations marked `#[inline(always)]`:
+//! compiled inside a function with `#[target_feature(enable = "avx2,fma")]` or `"avx512f"`
+//! (chosen at run time, [`crate::algo::lanes`]), LLVM turns each into one vector instruction.
+//! Branches become masks: [`Real::select`] picks per lane, and a kernel that has two ways of
+//! computing something computes the ones that some lane needs ([`Real::any`]).
+
+pub mod math;
+pub mod spatial;
+
+use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+
+/// A real number, or a vector of them evaluated lane by lane.
+pub trait Real:
+    Copy
+    + Send
+    + Sync
+    + 'static
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+    + MulAssign
+{
+    /// Per-lane truth values.
+    type Mask: Copy;
+    /// Number of lanes.
+    const LANES: usize;
+    /// Every lane `x`.
+    fn splat(x: f64) -> Self;
+    /// Lane `k`.
+    fn lane(self, k: usize) -> f64;
+    /// From a function of the lane index.
+    fn from_fn(f: impl FnMut(usize) -> f64) -> Self;
+    /// `self * b + c`: fused (one rounding) in the 4- and 8-lane types, which are compiled
+    /// with FMA; two roundings in `f64` and `F64x2`, whose code may run without it.
+    fn mul_add(self, b: Self, c: Self) -> Self;
+    /// Square root.
+    fn sqrt(self) -> Self;
+    /// Absolute value.
+    fn abs(self) -> Self;
+    /// Larger of the two (`other` where `self` is NaN).
+    fn max(self, other: Self) -> Self;
+    /// Sine and cosine (to about 1 ulp; any finite argument).
+    fn sin_cos(self) -> (Self, Self);
+    /// Natural logarithm of a positive argument (to about 1 ulp).
+    fn ln(self) -> Self;
+    /// `self >= other`, lane by lane.
+    fn ge(self, other: Self) -> Self::Mask;
+    /// `self <= other`, lane by lane.
+    fn le(self, other: Self) -> Self::Mask;
+    /// Both masks.
+    fn and(a: Self::Mask, b: Self::Mask) -> Self::Mask;
+    /// Either mask.
+    fn or(a: Self::Mask, b: Self::Mask) -> Self::Mask;
+    /// The complement.
+    fn not(a: Self::Mask) -> Self::Mask;
+    /// `a` where `m`, else `b`.
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    /// Whether any lane of `m` is set.
+    fn any(m: Self::Mask) -> bool;
+    /// Whether every lane of `m` is set.
+    fn all(m: Self::Mask) -> bool;
+    /// Zero.
+    #[inline(always)]
+    fn zero() -> Self {
+        Self::splat(0.0)
+    }
+    /// `self * c` for a constant of the model.
+    #[inline(always)]
+    fn scale(self, c: f64) -> Self {
+        self * Self::splat(c)
+    }
+}
+
+impl Real for f64 {
+    type Mask = bool;
+    const LANES: usize = 1;
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn lane(self, _k: usize) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
+        f(0)
+    }
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        self * b + c
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        f64::max(self, other)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        f64::sin_cos(self)
+    }
+    #[inline(always)]
+    fn ln(self) -> Self {
+        f64::ln(self)
+    }
+    #[inline(always)]
+    fn ge(self, other: Self) -> bool {
+        self >= other
+    }
+    #[inline(always)]
+    fn le(self, other: Self) -> bool {
+        self <= other
+    }
+    #[inline(always)]
+    fn and(a: bool, b: bool) -> bool {
+        a && b
+    }
+    #[inline(always)]
+    fn or(a: bool, b: bool) -> bool {
+        a || b
+    }
+    #[inline(always)]
+    fn not(a: bool) -> bool {
+        !a
+    }
+    #[inline(always)]
+    fn select(m: bool, a: Self, b: Self) -> Self {
+        if m {
+            a
+        } else {
+            b
+        }
+    }
+    #[inline(always)]
+    fn any(m: bool) -> bool {
+        m
+    }
+    #[inline(always)]
+    fn all(m: bool) -> bool {
+        m
+    }
+}
+
+/// A lane mask: all bits set in a lane that is true.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Mask<const W: usize>(pub [u64; W]);
+
+macro_rules! lanes_type {
+    ($name:ident, $w:literal, $align:literal, $fused:literal) => {
+        #[doc = concat!($w, " `f64` lanes.")]
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        #[repr(C, align($align))]
+        pub struct $name(pub [f64; $w]);
+
+        impl $name {
+            #[inline(always)]
+            fn map(self, f: impl Fn(f64) -> f64) -> Self {
+                let mut o = self.0;
+                for x in o.iter_mut() {
+                    *x = f(*x);
+                }
+                $name(o)
+            }
+            #[inline(always)]
+            fn zip(self, b: Self, f: impl Fn(f64, f64) -> f64) -> Self {
+                let mut o = self.0;
+                for k in 0..$w {
+                    o[k] = f(o[k], b.0[k]);
+                }
+                $name(o)
+            }
+            #[inline(always)]
+            fn cmp(self, b: Self, f: impl Fn(f64, f64) -> bool) -> Mask<$w> {
+                let mut m = [0u64; $w];
+                for k in 0..$w {
+                    m[k] = if f(self.0[k], b.0[k]) { !0 } else { 0 };
+                }
+                Mask(m)
+            }
+        }
+
+        impl Add for $name {
+            type Output = Self;
+            #[inline(always)]
+            fn add(self, b: Self) -> Self {
+                self.zip(b, |x, y| x + y)
+            }
+        }
+        impl Sub for $name {
+            type Output = Self;
+            #[inline(always)]
+            fn sub(self, b: Self) -> Self {
+                self.zip(b, |x, y| x - y)
+            }
+        }
+        impl Mul for $name {
+            type Output = Self;
+            #[inline(always)]
+            fn mul(self, b: Self) -> Self {
+                self.zip(b, |x, y| x * y)
+            }
+        }
+        impl Div for $name {
+            type Output = Self;
+            #[inline(always)]
+            fn div(self, b: Self) -> Self {
+                self.zip(b, |x, y| x / y)
+            }
+        }
+        impl Neg for $name {
+            type Output = Self;
+            #[inline(always)]
+            fn neg(self) -> Self {
+                self.map(|x| -x)
+            }
+        }
+        impl AddAssign for $name {
+            #[inline(always)]
+            fn add_assign(&mut self, b: Self) {
+                *self = *self + b;
+            }
+        }
+        impl SubAssign for $name {
+            #[inline(always)]
+            fn sub_assign(&mut self, b: Self) {
+                *self = *self - b;
+            }
+        }
+        impl MulAssign for $name {
+            #[inline(always)]
+            fn mul_assign(&mut self, b: Self) {
+                *self = *self * b;
+            }
+        }
+
+        impl Real for $name {
+            type Mask = Mask<$w>;
+            const LANES: usize = $w;
+            #[inline(always)]
+            fn splat(x: f64) -> Self {
+                $name([x; $w])
+            }
+            #[inline(always)]
+            fn lane(self, k: usize) -> f64 {
+                self.0[k]
+            }
+            #[inline(always)]
+            fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
+                $name(std::array::from_fn(f))
+            }
+            #[inline(always)]
+            fn mul_add(self, b: Self, c: Self) -> Self {
+                let mut o = self.0;
+                for k in 0..$w {
+                    o[k] = if $fused { o[k].mul_add(b.0[k], c.0[k]) } else { o[k] * b.0[k] + c.0[k] };
+                }
+                $name(o)
+            }
+            #[inline(always)]
+            fn sqrt(self) -> Self {
+                self.map(f64::sqrt)
+            }
+            #[inline(always)]
+            fn abs(self) -> Self {
+                self.map(f64::abs)
+            }
+            #[inline(always)]
+            fn max(self, b: Self) -> Self {
+                // `x >= y ? x : y` per lane is one `vmaxpd`; NaN in `self` gives `b`
+                self.zip(b, |x, y| if x >= y { x } else { y })
+            }
+            #[inline(always)]
+            fn sin_cos(self) -> (Self, Self) {
+                let (s, c) = math::sin_cos(self.0);
+                ($name(s), $name(c))
+            }
+            #[inline(always)]
+            fn ln(self) -> Self {
+                $name(math::ln(self.0))
+            }
+            #[inline(always)]
+            fn ge(self, b: Self) -> Mask<$w> {
+                self.cmp(b, |x, y| x >= y)
+            }
+            #[inline(always)]
+            fn le(self, b: Self) -> Mask<$w> {
+                self.cmp(b, |x, y| x <= y)
+            }
+            #[inline(always)]
+            fn and(a: Mask<$w>, b: Mask<$w>) -> Mask<$w> {
+                let mut m = a.0;
+                for k in 0..$w {
+                    m[k] &= b.0[k];
+                }
+                Mask(m)
+            }
+            #[inline(always)]
+            fn or(a: Mask<$w>, b: Mask<$w>) -> Mask<$w> {
+                let mut m = a.0;
+                for k in 0..$w {
+                    m[k] |= b.0[k];
+                }
+                Mask(m)
+            }
+            #[inline(always)]
+            fn not(a: Mask<$w>) -> Mask<$w> {
+                Mask(a.0.map(|x| !x))
+            }
+            #[inline(always)]
+            fn select(m: Mask<$w>, a: Self, b: Self) -> Self {
+                let mut o = [0.0; $w];
+                for k in 0..$w {
+                    o[k] = f64::from_bits((a.0[k].to_bits() & m.0[k]) | (b.0[k].to_bits() & !m.0[k]));
+                }
+                $name(o)
+            }
+            #[inline(always)]
+            fn any(m: Mask<$w>) -> bool {
+                m.0.iter().fold(0, |acc, x| acc | x) != 0
+            }
+            #[inline(always)]
+            fn all(m: Mask<$w>) -> bool {
+                m.0.iter().fold(!0, |acc, x| acc & x) == !0
+            }
+        }
+    };
+}
+
+lanes_type!(F64x2, 2, 16, false);
+lanes_type!(F64x4, 4, 32, true);
+lanes_type!(F64x8, 8, 64, true);
