@@ -56,7 +56,10 @@ def test_batches_equal_loops(arm, rng, fluid):
     q, qd, qdd = (rng.normal(size=(50, 3)) for _ in range(3))
     tau = a.inverse_dynamics(q, qd, qdd)
     assert tau.shape == (50, 3)
-    np.testing.assert_array_equal(tau, np.array([a.inverse_dynamics(*s) for s in zip(q, qd, qdd)]))
+    # the batch runs several states per instruction with fused multiply-adds: the same
+    # recursion, rounded differently
+    loop = np.array([a.inverse_dynamics(*s) for s in zip(q, qd, qdd)])
+    np.testing.assert_allclose(tau, loop, rtol=0, atol=1e-12 * np.abs(loop).max())
     m = a.mass_matrix(q)
     assert m.shape == (50, 3, 3)
     np.testing.assert_array_equal(m[7], a.mass_matrix(q[7]))

@@ -7,10 +7,11 @@ mod sim;
 use std::sync::{Arc, Mutex};
 
 use hydroarm::algo::batch::for_each_row;
+use hydroarm::algo::lanes::rnea_batch;
 use hydroarm::algo::TERM_NAMES;
 use hydroarm::spatial::{Pose, Vec3, Vec6};
 use hydroarm::{Data, Error, Model};
-use numpy::{PyArray1, PyArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
@@ -137,6 +138,47 @@ impl Arm {
             py.allow_threads(|| for_each_row(model, &inputs, &mut out, m, &f)).map_err(to_py)?;
         }
         Ok(out)
+    }
+}
+
+impl Arm {
+    /// RNEA of `terms` over a batch of states given as C-contiguous float64 `(N, n)` arrays,
+    /// several states per instruction (`algo::lanes`), in parallel with the GIL released,
+    /// reading the arrays in place and writing the result into a new array. `None` for
+    /// anything else (one state, other dtypes or layouts, wrong shapes), which the general
+    /// path converts or refuses with its messages.
+    fn rnea_lanes<'py>(
+        &self,
+        py: Python<'py>,
+        args: [&Bound<'py, PyAny>; 3],
+        terms: hydroarm::Terms,
+    ) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let n = self.model.nv();
+        let mut arrays = Vec::with_capacity(3);
+        for a in args {
+            let Ok(a) = a.downcast::<PyArray2<f64>>() else { return Ok(None) };
+            if !a.is_c_contiguous() || a.shape()[1] != n || a.shape()[0] < 2 {
+                return Ok(None);
+            }
+            arrays.push(a.readonly());
+        }
+        let rows = arrays[0].shape()[0];
+        if arrays.iter().any(|a| a.shape()[0] != rows) {
+            return Ok(None);
+        }
+        // SAFETY: `new` leaves the values uninitialised; `rnea_batch` writes every one of them
+        // before the array is returned, and on an error the array is dropped unseen.
+        let out = unsafe { PyArray2::<f64>::new(py, [rows, n], false) };
+        {
+            let mut out_rw = out.readwrite();
+            let out_slice = out_rw.as_slice_mut().map_err(|e| PyValueError::new_err(e.to_string()))?;
+            let [q, qd, qdd] = [0, 1, 2].map(|k| arrays[k].as_slice().expect("checked C-contiguous"));
+            let model = &*self.model;
+            // numpy's own loops read arrays without the GIL too: another thread that writes
+            // them meanwhile gets no guarantee about the result
+            py.allow_threads(|| rnea_batch(model, q, qd, qdd, terms, out_slice, None)).map_err(to_py)?;
+        }
+        Ok(Some(out.into_any()))
     }
 }
 
@@ -341,6 +383,11 @@ impl Arm {
         fext: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
+        if fext.is_none_or(|f| f.is_none()) {
+            if let Some(out) = self.rnea_lanes(py, [q, qd, qdd], hydroarm::Terms::ALL)? {
+                return Ok(out);
+            }
+        }
         let mut rows = state_args(py, &[("q", q), ("qd", qd), ("qdd", qdd)], n)?;
         args::add_fext(py, &mut rows, fext, n)?;
         let out = self.eval(py, &rows, n, |data, x, out| {

@@ -6,6 +6,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
+use hydroarm::algo::lanes::{rnea_batch, Width};
 use hydroarm::{io, Data, Fluid, Model, Terms};
 
 fn time<F: FnMut(usize)>(label: &str, reps: usize, mut f: F) {
@@ -20,7 +21,8 @@ fn time<F: FnMut(usize)>(label: &str, reps: usize, mut f: F) {
         f(k);
     }
     let ns = t.elapsed().as_secs_f64() * 1e9 / reps as f64;
-    println!("{label:<28} {ns:8.1} ns");
+    let per = if label.contains("batch") { 100_000.0 } else { 1.0 };
+    println!("{label:<28} {:8.1} ns", ns / per);
 }
 
 fn main() {
@@ -49,5 +51,20 @@ fn main() {
             let s = &states[k & 1023];
             black_box(hydroarm::forward_dynamics(arm, &mut data, s, s, s, None).unwrap());
         });
+        // batches of 100,000 states on one thread, per state, at each lane width
+        let rows = 100_000;
+        let flat: Vec<f64> = (0..rows).flat_map(|k| states[k & 1023]).collect();
+        let mut out = vec![0.0; flat.len()];
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        for width in Width::supported() {
+            let label = format!("rnea batch {name} {width:?}");
+            let batches = (reps / rows).max(2);
+            one.install(|| {
+                time(&label, batches, |_| {
+                    rnea_batch(arm, &flat, &flat, &flat, Terms::ALL, &mut out, Some(width)).unwrap();
+                    black_box(&out);
+                })
+            });
+        }
     }
 }

@@ -46,6 +46,101 @@ pub struct Joint {
     post_is_translation: bool,
     /// The shape of `s`, for the products the recursions take with it.
     subspace: Subspace,
+    /// A revolute D-H row as elementary steps, `pre · Rz(q + offset) · post`: the recursions
+    /// apply them one by one, a few multiplications each, instead of a general placement.
+    steps: Option<Steps>,
+}
+
+/// The elementary factors of a revolute D-H row, in a fixed order (no loop and no branch per
+/// factor in the recursions; a factor that is the identity costs a few multiplications).
+/// `(c, s)` are the cosine and sine of the twist `α`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Steps {
+    /// Modified (Craig): `Rx(α) Tx(a) · Rz(q + θ) · Tz(d)`.
+    Mdh { c: f64, s: f64, a: f64, d: f64 },
+    /// Standard: `Rz(q + θ) · Tz(d) Tx(a) Rx(α)`.
+    Dh { c: f64, s: f64, a: f64, d: f64 },
+}
+
+/// Motion vector through `Rx(α)` (parent → child).
+#[inline(always)]
+fn rx_to_child<T: Real>(c: f64, s: f64, m: &S6<T>) -> S6<T> {
+    let (c, s) = (T::splat(c), T::splat(s));
+    S6::new(rot_x_tr(c, s, &m.w), rot_x_tr(c, s, &m.v))
+}
+
+/// Motion vector through `Tx(a)`: `v + ω × (a, 0, 0)`.
+#[inline(always)]
+fn tx_to_child<T: Real>(a: f64, m: &S6<T>) -> S6<T> {
+    let (a, w, v) = (T::splat(a), &m.w.0, &m.v.0);
+    S6::new(m.w, V3::new(v[0], fma(a, w[2], v[1]), fma(-a, w[1], v[2])))
+}
+
+/// Motion vector through `Tz(d)`: `v + ω × (0, 0, d)`.
+#[inline(always)]
+fn tz_to_child<T: Real>(d: f64, m: &S6<T>) -> S6<T> {
+    let (d, w, v) = (T::splat(d), &m.w.0, &m.v.0);
+    S6::new(m.w, V3::new(fma(d, w[1], v[0]), fma(-d, w[0], v[1]), v[2]))
+}
+
+/// Force vector back through `Rx(α)` (child → parent).
+#[inline(always)]
+fn rx_to_parent<T: Real>(c: f64, s: f64, f: &S6<T>) -> S6<T> {
+    let (c, s) = (T::splat(c), T::splat(s));
+    S6::new(rot_x(c, s, &f.w), rot_x(c, s, &f.v))
+}
+
+/// Force vector back through `Tx(a)`: `n + (a, 0, 0) × f`.
+#[inline(always)]
+fn tx_to_parent<T: Real>(a: f64, f: &S6<T>) -> S6<T> {
+    let (a, n, l) = (T::splat(a), &f.w.0, &f.v.0);
+    S6::new(V3::new(n[0], fma(-a, l[2], n[1]), fma(a, l[1], n[2])), f.v)
+}
+
+/// Force vector back through `Tz(d)`: `n + (0, 0, d) × f`.
+#[inline(always)]
+fn tz_to_parent<T: Real>(d: f64, f: &S6<T>) -> S6<T> {
+    let (d, n, l) = (T::splat(d), &f.w.0, &f.v.0);
+    S6::new(V3::new(fma(-d, l[1], n[0]), fma(d, l[0], n[1]), n[2]), f.v)
+}
+
+/// `Rx x` for `Rx` the rotation with cosine `c` and sine `s`.
+#[inline(always)]
+fn rot_x<T: Real>(c: T, s: T, x: &V3<T>) -> V3<T> {
+    let x = &x.0;
+    V3::new(x[0], fma(c, x[1], -(s * x[2])), fma(s, x[1], c * x[2]))
+}
+
+/// `Rxᵀ x`.
+#[inline(always)]
+fn rot_x_tr<T: Real>(c: T, s: T, x: &V3<T>) -> V3<T> {
+    let x = &x.0;
+    V3::new(x[0], fma(c, x[1], s * x[2]), fma(c, x[2], -(s * x[1])))
+}
+
+/// `Rz x`.
+#[inline(always)]
+fn rot_z<T: Real>(c: T, s: T, x: &V3<T>) -> V3<T> {
+    let x = &x.0;
+    V3::new(fma(c, x[0], -(s * x[1])), fma(s, x[0], c * x[1]), x[2])
+}
+
+/// `Rzᵀ x`.
+#[inline(always)]
+fn rot_z_tr<T: Real>(c: T, s: T, x: &V3<T>) -> V3<T> {
+    let x = &x.0;
+    V3::new(fma(c, x[0], s * x[1]), fma(c, x[1], -(s * x[0])), x[2])
+}
+
+/// A joint's placement at `q`, as the recursions carry it from the forward to the backward
+/// pass: the cosine and sine of a revolute D-H row's angle (its steps do the rest), or the
+/// placement itself.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Xf<T> {
+    /// `Rz(q + offset)` between the joint's steps, as `(cos, sin)`.
+    Rz(T, T),
+    /// Any other joint.
+    Pose(LPose<T>),
 }
 
 /// Special forms of a joint's motion subspace: most joints turn about, or slide along, the
@@ -80,7 +175,7 @@ impl Joint {
         } else {
             Subspace::General
         };
-        Joint { name: name.into(), kind, pre, axis, offset, post, s, axis_is_z, post_is_translation, subspace }
+        Joint { name: name.into(), kind, pre, axis, offset, post, s, axis_is_z, post_is_translation, subspace, steps: None }
     }
 
     /// Modified D-H row (Craig): `T(i-1,i) = Rx(α) Tx(a) Rz(θ + q) Tz(d)` for a revolute
@@ -95,7 +190,8 @@ impl Joint {
                 Vec3::z(),
                 theta,
                 Pose::translation(Vec3::new(0.0, 0.0, d)),
-            ),
+            )
+            .with_steps(Steps::Mdh { c: alpha.cos(), s: alpha.sin(), a, d }),
             JointKind::Prismatic => {
                 Self::general(name, kind, base.then(&Pose::rot_z(theta)), Vec3::z(), d, Pose::identity())
             }
@@ -114,7 +210,8 @@ impl Joint {
                 Vec3::z(),
                 theta,
                 Pose::translation(Vec3::new(0.0, 0.0, d)).then(&tail),
-            ),
+            )
+            .with_steps(Steps::Dh { c: alpha.cos(), s: alpha.sin(), a, d }),
             JointKind::Prismatic => Self::general(name, kind, Pose::rot_z(theta), Vec3::z(), d, tail),
         }
     }
@@ -153,6 +250,101 @@ impl Joint {
     #[inline]
     pub fn placement(&self, q: f64) -> Pose {
         self.placement_t(q).into()
+    }
+
+    /// Attach the elementary steps of a revolute D-H row; they compose to `pre` and `post`.
+    fn with_steps(mut self, steps: Steps) -> Self {
+        debug_assert!(self.kind == JointKind::Revolute && self.axis_is_z);
+        self.steps = Some(steps);
+        self
+    }
+
+    /// The joint's placement at `q`, for [`to_child_t`](Self::to_child_t) and the like.
+    #[inline(always)]
+    pub(crate) fn xf_t<T: Real>(&self, q: T) -> Xf<T> {
+        if self.steps.is_some() {
+            let (s, c) = (q + T::splat(self.offset)).sin_cos();
+            Xf::Rz(c, s)
+        } else {
+            Xf::Pose(self.placement_t(q))
+        }
+    }
+
+    /// The placement as a pose.
+    #[inline(always)]
+    pub(crate) fn pose_t<T: Real>(&self, x: &Xf<T>) -> LPose<T> {
+        match (x, &self.steps) {
+            (Xf::Rz(c, s), Some(_)) => self.revolute_z(*c, *s),
+            (Xf::Pose(p), _) => *p,
+            (Xf::Rz(..), None) => unreachable!("only joints with steps carry Rz"),
+        }
+    }
+
+    /// Motion vector parent → child (`X m`).
+    #[inline(always)]
+    pub(crate) fn to_child_t<T: Real>(&self, x: &Xf<T>, m: &S6<T>) -> S6<T> {
+        match (x, &self.steps) {
+            (Xf::Rz(c, s), Some(steps)) => {
+                let rz = |m: &S6<T>| S6::new(rot_z_tr(*c, *s, &m.w), rot_z_tr(*c, *s, &m.v));
+                match *steps {
+                    Steps::Mdh { c, s, a, d } => tz_to_child(d, &rz(&tx_to_child(a, &rx_to_child(c, s, m)))),
+                    Steps::Dh { c, s, a, d } => rx_to_child(c, s, &tx_to_child(a, &tz_to_child(d, &rz(m)))),
+                }
+            }
+            _ => self.pose_t(x).motion_to_child(m),
+        }
+    }
+
+    /// A 3-vector (gravity, the current) into the child's axes (`Rᵀ x`).
+    #[inline(always)]
+    pub(crate) fn rot_to_child_t<T: Real>(&self, x: &Xf<T>, v: &V3<T>) -> V3<T> {
+        match (x, &self.steps) {
+            (Xf::Rz(cz, sz), Some(steps)) => match *steps {
+                Steps::Mdh { c, s, .. } => rot_z_tr(*cz, *sz, &rot_x_tr(T::splat(c), T::splat(s), v)),
+                Steps::Dh { c, s, .. } => rot_x_tr(T::splat(c), T::splat(s), &rot_z_tr(*cz, *sz, v)),
+            },
+            (Xf::Pose(p), _) => p.r.tr_mul(v),
+            _ => unreachable!("only joints with steps carry Rz"),
+        }
+    }
+
+    /// Force vector child → parent (`Xᵀ f`).
+    #[inline(always)]
+    pub(crate) fn to_parent_t<T: Real>(&self, x: &Xf<T>, f: &S6<T>) -> S6<T> {
+        match (x, &self.steps) {
+            (Xf::Rz(c, s), Some(steps)) => {
+                let rz = |f: &S6<T>| S6::new(rot_z(*c, *s, &f.w), rot_z(*c, *s, &f.v));
+                match *steps {
+                    Steps::Mdh { c, s, a, d } => rx_to_parent(c, s, &tx_to_parent(a, &rz(&tz_to_parent(d, f)))),
+                    Steps::Dh { c, s, a, d } => rz(&tz_to_parent(d, &tx_to_parent(a, &rx_to_parent(c, s, f)))),
+                }
+            }
+            _ => self.pose_t(x).force_to_parent(f),
+        }
+    }
+
+    /// `pre · Rz · post` for a revolute joint about `z`, from the cosine and sine of its angle.
+    #[inline(always)]
+    fn revolute_z<T: Real>(&self, c: T, s: T) -> LPose<T> {
+        // pre.r · Rz(x): turn the first two columns of pre.r by x
+        let (c0, c1) = (V3::<T>::splat(&self.pre.r.column(0).into()), V3::splat(&self.pre.r.column(1).into()));
+        let moved = LPose {
+            r: M3::from_columns(c1.scale_add(s, &c0.scale(c)), c0.scale(-s) + c1.scale(c), V3::splat(&self.pre.r.column(2).into())),
+            p: V3::splat(&self.pre.p),
+        };
+        self.then_post(moved)
+    }
+
+    /// `moved · post`.
+    #[inline(always)]
+    fn then_post<T: Real>(&self, moved: LPose<T>) -> LPose<T> {
+        let p = moved.p + moved.r.mul(&V3::splat(&self.post.p));
+        if self.post_is_translation {
+            LPose { r: moved.r, p }
+        } else {
+            let post = M3::<T>::splat(&self.post.r);
+            LPose { r: M3::from_columns(moved.r.mul(&post.col(0)), moved.r.mul(&post.col(1)), moved.r.mul(&post.col(2))), p }
+        }
     }
 
     /// [`motion`](Self::motion) over any [`Real`].
@@ -195,13 +387,8 @@ impl Joint {
         // pre · J(x)
         let moved = match self.kind {
             JointKind::Revolute if self.axis_is_z => {
-                // pre.r · Rz(x): turn the first two columns of pre.r by x
                 let (s, c) = x.sin_cos();
-                let (c0, c1) = (V3::<T>::splat(&self.pre.r.column(0).into()), V3::splat(&self.pre.r.column(1).into()));
-                LPose {
-                    r: M3::from_columns(c1.scale_add(s, &c0.scale(c)), c0.scale(-s) + c1.scale(c), V3::splat(&self.pre.r.column(2).into())),
-                    p: V3::splat(&self.pre.p),
-                }
+                return self.revolute_z(c, s);
             }
             JointKind::Revolute => {
                 // pre.r (1 + s K + (1 - c) K²), K = [axis]×
@@ -209,25 +396,15 @@ impl Joint {
                 let k = skew(&self.axis);
                 let (r0, r1, r2) = (self.pre.r, self.pre.r * k, self.pre.r * k * k);
                 let omc = T::splat(1.0) - c;
-                let r = M3(std::array::from_fn(|j| {
-                    std::array::from_fn(|i| {
-                        fma(T::splat(r2[(i, j)]), omc, fma(T::splat(r1[(i, j)]), s, T::splat(r0[(i, j)])))
-                    })
-                }));
+                let e = |i: usize, j: usize| fma(T::splat(r2[(i, j)]), omc, fma(T::splat(r1[(i, j)]), s, T::splat(r0[(i, j)])));
+                let r = M3([[e(0, 0), e(1, 0), e(2, 0)], [e(0, 1), e(1, 1), e(2, 1)], [e(0, 2), e(1, 2), e(2, 2)]]);
                 LPose { r, p: V3::splat(&self.pre.p) }
             }
             JointKind::Prismatic => {
                 LPose { r: M3::splat(&self.pre.r), p: V3::splat(&(self.pre.r * self.axis)).scale_add(x, &V3::splat(&self.pre.p)) }
             }
         };
-        // · post
-        let p = moved.p + moved.r.mul(&V3::splat(&self.post.p));
-        if self.post_is_translation {
-            LPose { r: moved.r, p }
-        } else {
-            let post = M3::<T>::splat(&self.post.r);
-            LPose { r: M3::from_columns(moved.r.mul(&post.col(0)), moved.r.mul(&post.col(1)), moved.r.mul(&post.col(2))), p }
-        }
+        self.then_post(moved)
     }
 }
 
@@ -521,7 +698,7 @@ impl Data {
             uu: vec![0.0; n],
             cv: vec![Vec6::zeros(); n],
             qdd: DVector::zeros(n),
-            work: vec![(LPose { r: M3([[0.0; 3]; 3]), p: V3([0.0; 3]) }, S6::zero()); n],
+            work: vec![(Xf::Rz(0.0, 1.0), S6::zero()); n],
         }
     }
 }

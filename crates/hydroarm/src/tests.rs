@@ -469,3 +469,65 @@ fn external_wrenches_enter_as_forces_on_the_bodies() {
         assert!((tau[k] - (tau0[k] - jt_f)).abs() < 1e-12, "joint {k}");
     }
 }
+
+#[test]
+fn lane_batches_match_one_state_at_a_time() {
+    use crate::algo::lanes::{rnea_batch, Width};
+    let mut rng = Lcg(2024);
+    let seed = load_builtin("lin2010").unwrap();
+    let mut arms = vec![seed.clone(), seed.with_fluid(None)];
+    for n in 1..=7 {
+        arms.push(random_arm(&mut rng, n, n % 2 == 0));
+        arms.push(random_arm(&mut rng, n, n % 2 == 1));
+    }
+    // still water too: a current changes which terms the recursion takes
+    arms.push(random_arm(&mut rng, 4, true).with_fluid(Some(Fluid::freshwater())));
+    let subsets = [
+        Terms::ALL,
+        Terms { inertia: false, velocity: false, gravity: true, drag: false },
+        Terms { inertia: true, velocity: true, gravity: false, drag: true },
+    ];
+    for arm in &arms {
+        let n = arm.nv();
+        let rows = 37; // not a multiple of any width: the last group is padded
+        let mut q = rng.vec(rows * n, 4.0);
+        q[n] = 1e6; // far outside the lane sin_cos's fast range
+        let (qd, qdd) = (rng.vec(rows * n, 2.0), rng.vec(rows * n, 3.0));
+        let mut data = Data::new(arm);
+        for terms in subsets {
+            let want: Vec<f64> = (0..rows)
+                .flat_map(|k| {
+                    let s = k * n..(k + 1) * n;
+                    rnea(arm, &mut data, &q[s.clone()], &qd[s.clone()], &qdd[s], None, terms).unwrap().to_vec()
+                })
+                .collect();
+            for width in Width::supported() {
+                let mut got = vec![0.0; rows * n];
+                rnea_batch(arm, &q, &qd, &qdd, terms, &mut got, Some(width)).unwrap();
+                for k in 0..rows {
+                    let s = k * n..(k + 1) * n;
+                    assert!(
+                        close(&got[s.clone()], &want[s.clone()], 1e-12),
+                        "{width:?} row {k} of a {n}-joint arm, {terms:?}: {:?} vs {:?}",
+                        &got[s.clone()],
+                        &want[s]
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn lane_batches_check_their_inputs() {
+    use crate::algo::lanes::rnea_batch;
+    let arm = load_builtin("lin2010").unwrap();
+    let mut q = vec![0.1; 12];
+    let z = vec![0.0; 12];
+    let mut out = vec![0.0; 12];
+    q[7] = f64::NAN;
+    let e = rnea_batch(&arm, &q, &z, &z, Terms::ALL, &mut out, None).unwrap_err().to_string();
+    assert!(e.contains("q[2]") && e.contains("entry 1"), "{e}");
+    let e = rnea_batch(&arm, &z, &z[..11], &z, Terms::ALL, &mut out, None).unwrap_err().to_string();
+    assert!(e.contains("qd"), "{e}");
+}

@@ -7,6 +7,7 @@ pub mod aba;
 pub mod batch;
 pub mod crba;
 pub mod kinematics;
+pub mod lanes;
 pub mod rnea;
 pub mod terms;
 

@@ -9,9 +9,9 @@
 use super::check_len;
 use crate::error::{Error, Result};
 use crate::hydro::drag::cylinder_drag_t;
-use crate::lanes::spatial::{mul6_c, mul6_lin_c, mul_rigid_c, Pose as LPose, S6, V3};
+use crate::lanes::spatial::{mul6_c, mul6_lin_c, mul_rigid_c, S6, V3};
 use crate::lanes::Real;
-use crate::model::{Data, Model};
+use crate::model::{Data, Joint, Model, Xf};
 use crate::spatial::{join, Vec3, Vec6};
 
 /// Which parts of the dynamics a recursion includes.
@@ -50,20 +50,12 @@ pub(crate) fn bias_force(
     terms: Terms,
 ) -> Vec6 {
     let u = u.map(|u| V3::from(*u));
-    bias_force_t(model, i, &S6::from(v), u.as_ref(), &V3::from(*g), fext.map(S6::from), terms).into()
+    bias_force_t(model, i, &S6::from(v), u.as_ref(), &V3::from(*g), fext.map(S6::from), terms, None).into()
 }
 
-/// `acc += t`, where an empty sum is `None` (so that nothing is added to a zero).
+/// [`bias_force`] over any [`Real`], added to `acc` (`None`: nothing yet).
 #[inline(always)]
-fn accumulate<T: Real>(acc: &mut Option<S6<T>>, t: S6<T>) {
-    *acc = Some(match acc.take() {
-        Some(p) => p + t,
-        None => t,
-    });
-}
-
-/// [`bias_force`] over any [`Real`].
-#[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn bias_force_t<T: Real>(
     model: &Model,
     i: usize,
@@ -72,16 +64,21 @@ pub(crate) fn bias_force_t<T: Real>(
     g: &V3<T>,
     fext: Option<S6<T>>,
     terms: Terms,
+    mut p: Option<S6<T>>,
 ) -> S6<T> {
     let body = &model.bodies[i];
-    let mut p = None;
     let vr = match u {
         Some(u) => {
             let vr = S6::new(v.w, v.v - *u);
             if terms.velocity {
-                accumulate(&mut p, v.cross_force(&mul_rigid_c(&body.rigid_body, v)));
-                accumulate(&mut p, mul6_lin_c(&body.added, &v.w.cross(u)));
-                accumulate(&mut p, vr.cross_force(&mul6_c(&body.added, &vr)));
+                let h = mul_rigid_c(&body.rigid_body, v);
+                // (no closures here: one left out of line would lose the caller's target features)
+                let mut q = match p {
+                    Some(p) => v.cross_force_add(&h, &p),
+                    None => v.cross_force(&h),
+                };
+                q += mul6_lin_c(&body.added, &v.w.cross(u));
+                p = Some(vr.cross_force_add(&mul6_c(&body.added, &vr), &q));
             }
             vr
         }
@@ -89,23 +86,38 @@ pub(crate) fn bias_force_t<T: Real>(
             if terms.velocity {
                 // (I_rb + M_A) v, in one product when the body is wet
                 let h = if body.wet { mul6_c(&body.inertia, v) } else { mul_rigid_c(&body.rigid_body, v) };
-                accumulate(&mut p, v.cross_force(&h));
+                p = Some(match p {
+                    Some(p) => v.cross_force_add(&h, &p),
+                    None => v.cross_force(&h),
+                });
             }
             *v
         }
     };
     if let (true, Some(fluid)) = (terms.drag, &model.fluid) {
         for cyl in &model.links[i].cylinders {
-            accumulate(&mut p, -cylinder_drag_t(cyl, &vr, fluid.density, fluid.kinematic_viscosity));
+            let f = cylinder_drag_t(cyl, &vr, fluid.density, fluid.kinematic_viscosity);
+            p = Some(match p {
+                Some(p) => p - f,
+                None => -f,
+            });
         }
     }
     if terms.gravity {
-        // -[h × g; m g] for the net (weight minus buoyancy) mass m and first moment h
+        // -[h × g; m g] = [g × h; -m g] for the net (weight minus buoyancy) mass m and first
+        // moment h
         let (m, h) = body.net;
-        accumulate(&mut p, S6::new(g.cross(&V3::splat(&h)), g.scale(T::splat(-m))));
+        let (h, m) = (V3::splat(&h), T::splat(-m));
+        p = Some(match p {
+            Some(p) => S6::new(g.cross_add(&h, &p.w), g.scale_add(m, &p.v)),
+            None => S6::new(g.cross(&h), g.scale(m)),
+        });
     }
     if let Some(f) = fext {
-        accumulate(&mut p, -f);
+        p = Some(match p {
+            Some(p) => p - f,
+            None => -f,
+        });
     }
     p.unwrap_or_else(S6::zero)
 }
@@ -120,7 +132,7 @@ pub(crate) fn base_current(model: &Model) -> Option<Vec3> {
 /// fills [`Data`]; a batch keeps nothing).
 pub(crate) trait Record<T: Real> {
     /// Body `i`'s placement, velocity, acceleration, gravity and current (forward pass).
-    fn body(&mut self, i: usize, x: &LPose<T>, v: &S6<T>, a: &S6<T>, g: &V3<T>, u: Option<&V3<T>>);
+    fn body(&mut self, i: usize, joint: &Joint, x: &Xf<T>, v: &S6<T>, a: &S6<T>, g: &V3<T>, u: Option<&V3<T>>);
     /// The force transmitted to body `i` through joint `i` (backward pass).
     fn force(&mut self, i: usize, f: &S6<T>);
     /// The force the base applies to body 0, base coordinates.
@@ -132,7 +144,7 @@ pub(crate) struct Nothing;
 
 impl<T: Real> Record<T> for Nothing {
     #[inline(always)]
-    fn body(&mut self, _: usize, _: &LPose<T>, _: &S6<T>, _: &S6<T>, _: &V3<T>, _: Option<&V3<T>>) {}
+    fn body(&mut self, _: usize, _: &Joint, _: &Xf<T>, _: &S6<T>, _: &S6<T>, _: &V3<T>, _: Option<&V3<T>>) {}
     #[inline(always)]
     fn force(&mut self, _: usize, _: &S6<T>) {}
     #[inline(always)]
@@ -144,9 +156,9 @@ struct Fill<'d>(&'d mut Data);
 
 impl Record<f64> for Fill<'_> {
     #[inline(always)]
-    fn body(&mut self, i: usize, x: &LPose<f64>, v: &S6<f64>, a: &S6<f64>, g: &V3<f64>, u: Option<&V3<f64>>) {
+    fn body(&mut self, i: usize, joint: &Joint, x: &Xf<f64>, v: &S6<f64>, a: &S6<f64>, g: &V3<f64>, u: Option<&V3<f64>>) {
         let d = &mut *self.0;
-        d.x[i] = (*x).into();
+        d.x[i] = joint.pose_t(x).into();
         d.v[i] = (*v).into();
         d.a[i] = (*a).into();
         d.g[i] = (*g).into();
@@ -163,7 +175,7 @@ impl Record<f64> for Fill<'_> {
 }
 
 /// Workspace of [`rnea_t`]: each body's placement and force, `n` entries.
-pub(crate) type RneaWork<T> = Vec<(LPose<T>, S6<T>)>;
+pub(crate) type RneaWork<T> = Vec<(Xf<T>, S6<T>)>;
 
 /// The recursion, over any [`Real`] (one state, or a state per lane): the torques `tau` of
 /// the parts selected by `terms`, with `fext(i)` the external wrench on body `i`.
@@ -176,7 +188,7 @@ pub(crate) fn rnea_t<T: Real, R: Record<T>>(
     qdd: &[T],
     fext: impl Fn(usize) -> Option<S6<T>>,
     terms: Terms,
-    work: &mut [(LPose<T>, S6<T>)],
+    work: &mut [(Xf<T>, S6<T>)],
     tau: &mut [T],
     rec: &mut R,
 ) {
@@ -189,32 +201,31 @@ pub(crate) fn rnea_t<T: Real, R: Record<T>>(
         let joint = &model.joints[i];
         // X_i = X_J(q_i) ;  v_i = X_i v_{i-1} + S_i q̇_i ;  a_i = X_i a_{i-1} + S_i q̈_i + v_i ×m S_i q̇_i
         // (the base is still: for body 0, v_0 = S_0 q̇_0 and a_0 = S_0 q̈_0)
-        let x = joint.placement_t(q[i]);
+        let x = joint.xf_t(q[i]);
         if i == 0 {
             v = joint.motion_t(qd[0]);
             a = joint.motion_t(qdd[0]);
         } else {
-            v = x.motion_to_child(&v) + joint.motion_t(qd[i]);
-            a = x.motion_to_child(&a) + joint.motion_t(qdd[i]) + joint.cross_motion_t(&v, qd[i]);
+            v = joint.to_child_t(&x, &v) + joint.motion_t(qd[i]);
+            a = joint.to_child_t(&x, &a) + joint.motion_t(qdd[i]) + joint.cross_motion_t(&v, qd[i]);
         }
         // g_i = Rᵀ g_{i-1} ;  u_i = Rᵀ u_{i-1} (the uniform current, a pure translation field)
-        g = x.r.tr_mul(&g);
-        u = u.map(|u| x.r.tr_mul(&u));
+        g = joint.rot_to_child_t(&x, &g);
+        u = u.map(|u| joint.rot_to_child_t(&x, &u));
         // f_i = I_i a_i + p_i(v_i, v_i - c_i)
-        let mut f = bias_force_t(model, i, &v, u.as_ref(), &g, fext(i), terms);
-        if terms.inertia {
-            let body = &model.bodies[i];
-            f += if body.wet { mul6_c(&body.inertia, &a) } else { mul_rigid_c(&body.rigid_body, &a) };
-        }
-        rec.body(i, &x, &v, &a, &g, u.as_ref());
+        let body = &model.bodies[i];
+        let ia = terms.inertia.then(|| if body.wet { mul6_c(&body.inertia, &a) } else { mul_rigid_c(&body.rigid_body, &a) });
+        let f = bias_force_t(model, i, &v, u.as_ref(), &g, fext(i), terms, ia);
+        rec.body(i, joint, &x, &v, &a, &g, u.as_ref());
         work[i] = (x, f);
     }
     for i in (0..n).rev() {
         // τ_i = S_iᵀ f_i ;  f_{i-1} += X_iᵀ f_i
-        let (x, f) = work[i];
-        tau[i] = model.joints[i].project_t(&f);
-        rec.force(i, &f);
-        let f_parent = x.force_to_parent(&f);
+        let joint = &model.joints[i];
+        let (x, f) = &work[i];
+        tau[i] = joint.project_t(f);
+        rec.force(i, f);
+        let f_parent = joint.to_parent_t(x, f);
         if i > 0 {
             work[i - 1].1 += f_parent;
         } else {

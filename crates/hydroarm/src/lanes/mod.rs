@@ -162,6 +162,38 @@ impl Real for f64 {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Mask<const W: usize>(pub [u64; W]);
 
+/// `self` op `b` lane by lane, as a loop in the caller (no closure to inline).
+macro_rules! lanewise {
+    ($w:literal, $a:expr, |$x:ident| $e:expr) => {{
+        let mut o = $a.0;
+        for k in 0..$w {
+            let $x = o[k];
+            o[k] = $e;
+        }
+        Self(o)
+    }};
+    ($w:literal, $a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {{
+        let (mut o, b) = ($a.0, $b.0);
+        for k in 0..$w {
+            let ($x, $y) = (o[k], b[k]);
+            o[k] = $e;
+        }
+        Self(o)
+    }};
+}
+
+/// A comparison lane by lane, as a mask.
+macro_rules! lanemask {
+    ($w:literal, $a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {{
+        let mut m = [0u64; $w];
+        for k in 0..$w {
+            let ($x, $y) = ($a.0[k], $b.0[k]);
+            m[k] = if $e { !0 } else { 0 };
+        }
+        Mask(m)
+    }};
+}
+
 macro_rules! lanes_type {
     ($name:ident, $w:literal, $align:literal, $fused:literal) => {
         #[doc = concat!($w, " `f64` lanes.")]
@@ -169,66 +201,39 @@ macro_rules! lanes_type {
         #[repr(C, align($align))]
         pub struct $name(pub [f64; $w]);
 
-        impl $name {
-            #[inline(always)]
-            fn map(self, f: impl Fn(f64) -> f64) -> Self {
-                let mut o = self.0;
-                for x in o.iter_mut() {
-                    *x = f(*x);
-                }
-                $name(o)
-            }
-            #[inline(always)]
-            fn zip(self, b: Self, f: impl Fn(f64, f64) -> f64) -> Self {
-                let mut o = self.0;
-                for k in 0..$w {
-                    o[k] = f(o[k], b.0[k]);
-                }
-                $name(o)
-            }
-            #[inline(always)]
-            fn cmp(self, b: Self, f: impl Fn(f64, f64) -> bool) -> Mask<$w> {
-                let mut m = [0u64; $w];
-                for k in 0..$w {
-                    m[k] = if f(self.0[k], b.0[k]) { !0 } else { 0 };
-                }
-                Mask(m)
-            }
-        }
-
         impl Add for $name {
             type Output = Self;
             #[inline(always)]
             fn add(self, b: Self) -> Self {
-                self.zip(b, |x, y| x + y)
+                lanewise!($w, self, b, |x, y| x + y)
             }
         }
         impl Sub for $name {
             type Output = Self;
             #[inline(always)]
             fn sub(self, b: Self) -> Self {
-                self.zip(b, |x, y| x - y)
+                lanewise!($w, self, b, |x, y| x - y)
             }
         }
         impl Mul for $name {
             type Output = Self;
             #[inline(always)]
             fn mul(self, b: Self) -> Self {
-                self.zip(b, |x, y| x * y)
+                lanewise!($w, self, b, |x, y| x * y)
             }
         }
         impl Div for $name {
             type Output = Self;
             #[inline(always)]
             fn div(self, b: Self) -> Self {
-                self.zip(b, |x, y| x / y)
+                lanewise!($w, self, b, |x, y| x / y)
             }
         }
         impl Neg for $name {
             type Output = Self;
             #[inline(always)]
             fn neg(self) -> Self {
-                self.map(|x| -x)
+                lanewise!($w, self, |x| -x)
             }
         }
         impl AddAssign for $name {
@@ -262,8 +267,13 @@ macro_rules! lanes_type {
                 self.0[k]
             }
             #[inline(always)]
-            fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
-                $name(std::array::from_fn(f))
+            fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
+                // not `std::array::from_fn`, which is not inlined into target-feature code
+                let mut o = [0.0; $w];
+                for k in 0..$w {
+                    o[k] = f(k);
+                }
+                $name(o)
             }
             #[inline(always)]
             fn mul_add(self, b: Self, c: Self) -> Self {
@@ -275,16 +285,16 @@ macro_rules! lanes_type {
             }
             #[inline(always)]
             fn sqrt(self) -> Self {
-                self.map(f64::sqrt)
+                lanewise!($w, self, |x| x.sqrt())
             }
             #[inline(always)]
             fn abs(self) -> Self {
-                self.map(f64::abs)
+                lanewise!($w, self, |x| x.abs())
             }
             #[inline(always)]
             fn max(self, b: Self) -> Self {
                 // `x >= y ? x : y` per lane is one `vmaxpd`; NaN in `self` gives `b`
-                self.zip(b, |x, y| if x >= y { x } else { y })
+                lanewise!($w, self, b, |x, y| if x >= y { x } else { y })
             }
             #[inline(always)]
             fn sin_cos(self) -> (Self, Self) {
@@ -297,11 +307,11 @@ macro_rules! lanes_type {
             }
             #[inline(always)]
             fn ge(self, b: Self) -> Mask<$w> {
-                self.cmp(b, |x, y| x >= y)
+                lanemask!($w, self, b, |x, y| x >= y)
             }
             #[inline(always)]
             fn le(self, b: Self) -> Mask<$w> {
-                self.cmp(b, |x, y| x <= y)
+                lanemask!($w, self, b, |x, y| x <= y)
             }
             #[inline(always)]
             fn and(a: Mask<$w>, b: Mask<$w>) -> Mask<$w> {
@@ -321,7 +331,11 @@ macro_rules! lanes_type {
             }
             #[inline(always)]
             fn not(a: Mask<$w>) -> Mask<$w> {
-                Mask(a.0.map(|x| !x))
+                let mut m = a.0;
+                for k in 0..$w {
+                    m[k] = !m[k];
+                }
+                Mask(m)
             }
             #[inline(always)]
             fn select(m: Mask<$w>, a: Self, b: Self) -> Self {

@@ -81,6 +81,16 @@ impl<T: Real> V3<T> {
             fma(a[0], b[1], -(a[1] * b[0])),
         ])
     }
+    /// `acc + self × b`, in fused multiply-adds.
+    #[inline(always)]
+    pub fn cross_add(&self, b: &Self, acc: &Self) -> Self {
+        let (a, b, c) = (&self.0, &b.0, &acc.0);
+        V3([
+            fma(a[1], b[2], fma(-a[2], b[1], c[0])),
+            fma(a[2], b[0], fma(-a[0], b[2], c[1])),
+            fma(a[0], b[1], fma(-a[1], b[0], c[2])),
+        ])
+    }
     /// `self × c` with a constant `c`.
     #[inline(always)]
     pub fn cross_c(&self, c: &Vec3) -> Self {
@@ -154,7 +164,10 @@ impl<T: Real> M3<T> {
     /// A constant of the model in every lane.
     #[inline(always)]
     pub fn splat(m: &Mat3) -> Self {
-        M3(std::array::from_fn(|j| std::array::from_fn(|i| T::splat(m[(i, j)]))))
+        let c0 = [T::splat(m[(0, 0)]), T::splat(m[(1, 0)]), T::splat(m[(2, 0)])];
+        let c1 = [T::splat(m[(0, 1)]), T::splat(m[(1, 1)]), T::splat(m[(2, 1)])];
+        let c2 = [T::splat(m[(0, 2)]), T::splat(m[(1, 2)]), T::splat(m[(2, 2)])];
+        M3([c0, c1, c2])
     }
     /// From three columns.
     #[inline(always)]
@@ -169,13 +182,17 @@ impl<T: Real> M3<T> {
     /// `R x`.
     #[inline(always)]
     pub fn mul(&self, x: &V3<T>) -> V3<T> {
-        let c = &self.0;
-        V3(std::array::from_fn(|i| fma(c[0][i], x.0[0], fma(c[1][i], x.0[1], c[2][i] * x.0[2]))))
+        let (c, x) = (&self.0, &x.0);
+        V3([
+            fma(c[0][0], x[0], fma(c[1][0], x[1], c[2][0] * x[2])),
+            fma(c[0][1], x[0], fma(c[1][1], x[1], c[2][1] * x[2])),
+            fma(c[0][2], x[0], fma(c[1][2], x[1], c[2][2] * x[2])),
+        ])
     }
     /// `Rᵀ x`.
     #[inline(always)]
     pub fn tr_mul(&self, x: &V3<T>) -> V3<T> {
-        V3(std::array::from_fn(|j| self.col(j).dot(x)))
+        V3([self.col(0).dot(x), self.col(1).dot(x), self.col(2).dot(x)])
     }
 }
 
@@ -189,10 +206,12 @@ impl From<M3<f64>> for Mat3 {
 /// `m x` for a constant 3×3 matrix.
 #[inline(always)]
 pub fn mul3_c<T: Real>(m: &Mat3, x: &V3<T>) -> V3<T> {
-    let a = m.as_slice();
-    V3(std::array::from_fn(|i| {
-        fma(T::splat(a[i]), x.0[0], fma(T::splat(a[3 + i]), x.0[1], T::splat(a[6 + i]) * x.0[2]))
-    }))
+    let (a, x) = (m.as_slice(), &x.0);
+    V3([
+        fma(T::splat(a[0]), x[0], fma(T::splat(a[3]), x[1], T::splat(a[6]) * x[2])),
+        fma(T::splat(a[1]), x[0], fma(T::splat(a[4]), x[1], T::splat(a[7]) * x[2])),
+        fma(T::splat(a[2]), x[0], fma(T::splat(a[5]), x[1], T::splat(a[8]) * x[2])),
+    ])
 }
 
 impl<T: Real> S6<T> {
@@ -228,7 +247,7 @@ impl<T: Real> S6<T> {
     /// A constant of the model in every lane.
     #[inline(always)]
     pub fn splat(x: &Vec6) -> Self {
-        S6::from_array(std::array::from_fn(|k| T::splat(x[k])))
+        S6 { w: V3::splat(&Vec3::new(x[0], x[1], x[2])), v: V3::splat(&Vec3::new(x[3], x[4], x[5])) }
     }
     /// `self · b`.
     #[inline(always)]
@@ -248,12 +267,17 @@ impl<T: Real> S6<T> {
     /// Motion cross product `self ×m m = [ω × μ; ω × m_l + v × μ]`.
     #[inline(always)]
     pub fn cross_motion(&self, m: &Self) -> Self {
-        S6 { w: self.w.cross(&m.w), v: self.w.cross(&m.v) + self.v.cross(&m.w) }
+        S6 { w: self.w.cross(&m.w), v: self.v.cross_add(&m.w, &self.w.cross(&m.v)) }
     }
     /// Force cross product `self ×* f = [ω × n + v × f_l; ω × f_l]`.
     #[inline(always)]
     pub fn cross_force(&self, f: &Self) -> Self {
-        S6 { w: self.w.cross(&f.w) + self.v.cross(&f.v), v: self.w.cross(&f.v) }
+        S6 { w: self.v.cross_add(&f.v, &self.w.cross(&f.w)), v: self.w.cross(&f.v) }
+    }
+    /// `acc + self ×* f`.
+    #[inline(always)]
+    pub fn cross_force_add(&self, f: &Self, acc: &Self) -> Self {
+        S6 { w: self.v.cross_add(&f.v, &self.w.cross_add(&f.w, &acc.w)), v: self.w.cross_add(&f.v, &acc.v) }
     }
     /// Lane `k` as an nalgebra vector.
     #[inline(always)]
@@ -351,8 +375,9 @@ pub fn mul6_lin_c<T: Real>(m: &Mat6, x: &V3<T>) -> S6<T> {
 /// `I v = [i ω + h × v_l; m v_l - h × ω]` for a constant rigid inertia.
 #[inline(always)]
 pub fn mul_rigid_c<T: Real>(r: &RigidInertia, v: &S6<T>) -> S6<T> {
+    // -h × ω = ω × h
     let h = V3::splat(&r.h);
-    S6 { w: mul3_c(&r.i, &v.w) + h.cross(&v.v), v: v.v.scale(T::splat(r.m)) - h.cross(&v.w) }
+    S6 { w: h.cross_add(&v.v, &mul3_c(&r.i, &v.w)), v: v.w.cross_add(&h, &v.v.scale(T::splat(r.m))) }
 }
 
 impl<T: Real> Pose<T> {
@@ -364,13 +389,13 @@ impl<T: Real> Pose<T> {
     /// Motion vector parent → child: `ω' = Rᵀ ω`, `v' = Rᵀ (v + ω × p)`.
     #[inline(always)]
     pub fn motion_to_child(&self, m: &S6<T>) -> S6<T> {
-        S6 { w: self.r.tr_mul(&m.w), v: self.r.tr_mul(&(m.v + m.w.cross(&self.p))) }
+        S6 { w: self.r.tr_mul(&m.w), v: self.r.tr_mul(&m.w.cross_add(&self.p, &m.v)) }
     }
     /// Force vector child → parent: `f = R f'`, `n = R n' + p × f`.
     #[inline(always)]
     pub fn force_to_parent(&self, f: &S6<T>) -> S6<T> {
         let fl = self.r.mul(&f.v);
-        S6 { w: self.r.mul(&f.w) + self.p.cross(&fl), v: fl }
+        S6 { w: self.p.cross_add(&fl, &self.r.mul(&f.w)), v: fl }
     }
 }
 
