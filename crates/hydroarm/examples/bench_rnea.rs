@@ -56,12 +56,14 @@ fn main() {
         let flat: Vec<f64> = (0..rows).flat_map(|k| states[k & 1023]).collect();
         let mut out = vec![0.0; flat.len()];
         let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        // BENCH_NO_DRAG=1: the batch without the drag (what the rest of the wet terms cost)
+        let terms = Terms { drag: std::env::var("BENCH_NO_DRAG").is_err(), ..Terms::ALL };
         for width in Width::supported() {
             let label = format!("rnea batch {name} {width:?}");
             let batches = (reps / rows).max(2);
             one.install(|| {
                 time(&label, batches, |_| {
-                    rnea_batch(arm, &flat, &flat, &flat, Terms::ALL, &mut out, Some(width)).unwrap();
+                    rnea_batch(arm, &flat, &flat, &flat, terms, &mut out, Some(width)).unwrap();
                     black_box(&out);
                 })
             });

@@ -7,6 +7,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result};
+use crate::hydro::drag::DragPack;
 use crate::hydro::{cylinder_added_mass, Cylinder, Fluid};
 use crate::lanes::spatial::{fma, Pose as LPose, M3, S6, V3};
 use crate::lanes::Real;
@@ -511,6 +512,8 @@ pub struct Model {
     pub fluid: Option<Fluid>,
     /// Per-body dynamics derived from the above.
     pub bodies: Vec<BodyDynamics>,
+    /// The cylinders packed for one state's drag in SIMD lanes (derived).
+    pub(crate) drag_pack: DragPack,
     /// Warnings found while building (suspicious but usable values).
     pub warnings: Vec<String>,
 }
@@ -548,9 +551,10 @@ impl Model {
             gravity,
             fluid,
             bodies: vec![],
+            drag_pack: DragPack::default(),
             warnings: vec![],
         };
-        m.bodies = m.body_dynamics();
+        m.derive();
         Ok(m)
     }
 
@@ -564,7 +568,7 @@ impl Model {
     pub fn with_fluid(&self, fluid: Option<Fluid>) -> Model {
         let mut m = self.clone();
         m.fluid = fluid;
-        m.bodies = m.body_dynamics();
+        m.derive();
         m
     }
 
@@ -572,8 +576,14 @@ impl Model {
     pub fn with_payload(&self, payload: Option<Payload>) -> Model {
         let mut m = self.clone();
         m.payload = payload;
-        m.bodies = m.body_dynamics();
+        m.derive();
         m
+    }
+
+    /// Recompute what is derived from the links, payload and fluid.
+    fn derive(&mut self) {
+        self.bodies = self.body_dynamics();
+        self.drag_pack = DragPack::new(&self.links, self.fluid.map_or(0.0, |f| f.density));
     }
 
     fn body_dynamics(&self) -> Vec<BodyDynamics> {
@@ -698,7 +708,7 @@ impl Data {
             uu: vec![0.0; n],
             cv: vec![Vec6::zeros(); n],
             qdd: DVector::zeros(n),
-            work: vec![(Xf::Rz(0.0, 1.0), S6::zero()); n],
+            work: crate::algo::rnea::RneaWork::new(n),
         }
     }
 }

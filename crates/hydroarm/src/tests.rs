@@ -225,6 +225,8 @@ fn energy_never_rises_in_still_water_and_added_mass_energy_is_conserved_without_
             c.cf = 0.0;
         }
     }
+    // a model is read-only once built: rebuild what is derived from the changed links
+    let inviscid = inviscid.with_fluid(inviscid.fluid);
     let mut data = Data::new(&inviscid);
     let (mut q, mut qd) = (rng.vec(3, 1.0), rng.vec(3, 2.0));
     let e0 = energy(&inviscid, &mut data, &q, &qd);

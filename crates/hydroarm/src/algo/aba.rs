@@ -5,7 +5,12 @@ use super::check_len;
 use super::rnea::{base_current, bias_force, check_fext, Terms};
 use crate::error::Result;
 use crate::model::{Data, Model};
-use crate::spatial::{join, mul6, Vec3, Vec6};
+use crate::hydro::drag::bodies_drag;
+use crate::lanes::spatial::S6;
+use crate::spatial::{ang, join, lin, mul6, Vec3, Vec6};
+
+/// The body forces but the drag, which ABA takes for all bodies at once.
+const NO_DRAG: Terms = Terms { drag: false, ..Terms::ALL };
 
 /// ABA without size checks; fills `data.x, v, c, g, cv, ic (articulated), pa, u, d, uu, a, qdd`.
 ///
@@ -36,7 +41,15 @@ pub(crate) fn aba_unchecked(
         data.c[i] = join(&Vec3::zeros(), &u.unwrap_or_default());
         data.cv[i] = joint.cross_motion(&v, qd[i]);
         data.ic[i] = model.bodies[i].inertia;
-        data.pa[i] = bias_force(model, i, &v, u.as_ref(), &g, fext.map(|fe| &fe[i]), Terms::ALL);
+        data.pa[i] = bias_force(model, i, &v, u.as_ref(), &g, fext.map(|fe| &fe[i]), NO_DRAG);
+        data.work.vr[i] = S6::from(join(&ang(&v), &(lin(&v) - u.unwrap_or_default())));
+    }
+    // p^A_i -= f_drag,i(v_r,i): every cylinder of the arm at once, in SIMD lanes
+    if model.fluid.is_some() {
+        bodies_drag(model, &data.work.vr, &mut data.work.drag);
+        for (p, d) in data.pa.iter_mut().zip(&data.work.drag) {
+            *p -= Vec6::from(*d);
+        }
     }
     for i in (0..n).rev() {
         // U_i = I^A_i S_i ;  D_i = S_iᵀ U_i + armature_i ;  u_i = τ_i - S_iᵀ p^A_i

@@ -11,9 +11,8 @@ use rayon::prelude::*;
 
 use super::rnea::{rnea_t, Nothing, RneaWork, Terms};
 use crate::error::{Error, Result};
-use crate::lanes::spatial::S6;
 use crate::lanes::{F64x2, F64x4, F64x8, Real};
-use crate::model::{Model, Xf};
+use crate::model::Model;
 
 /// Rows handed to a worker at a time.
 const BLOCK_ROWS: usize = 512;
@@ -85,18 +84,13 @@ fn check_batch(model: &Model, inputs: &[(&str, &[f64])], out: &[f64]) -> Result<
     Ok(rows)
 }
 
-/// A workspace for `W`-lane recursions.
-fn work<T: Real>(n: usize) -> RneaWork<T> {
-    vec![(Xf::Rz(T::zero(), T::zero()), S6::zero()); n]
-}
-
 /// RNEA on the rows of one block, `T::LANES` at a time.
 #[inline(always)]
 fn rnea_block<T: Real>(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: Terms, out: &mut [f64]) {
     let n = model.nv();
     let w = T::LANES;
     let rows = out.len() / n;
-    let mut work = work::<T>(n);
+    let mut work = RneaWork::<T>::new(n);
     let (mut lq, mut lqd, mut lqdd, mut tau) =
         (vec![T::zero(); n], vec![T::zero(); n], vec![T::zero(); n], vec![T::zero(); n]);
     let mut pad = (vec![0.0; w * n], vec![0.0; w * n], vec![0.0; w * n]);

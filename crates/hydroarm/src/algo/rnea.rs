@@ -8,7 +8,7 @@
 
 use super::check_len;
 use crate::error::{Error, Result};
-use crate::hydro::drag::cylinder_drag_t;
+use crate::hydro::drag::{bodies_drag, cylinder_drag_t};
 use crate::lanes::spatial::{mul6_c, mul6_lin_c, mul_rigid_c, S6, V3};
 use crate::lanes::Real;
 use crate::model::{Data, Joint, Model, Xf};
@@ -174,11 +174,37 @@ impl Record<f64> for Fill<'_> {
     }
 }
 
-/// Workspace of [`rnea_t`]: each body's placement and force, `n` entries.
-pub(crate) type RneaWork<T> = Vec<(Xf<T>, S6<T>)>;
+/// Workspace of [`rnea_t`], `n` entries each.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct RneaWork<T> {
+    /// Each body's placement in its parent.
+    pub x: Vec<Xf<T>>,
+    /// The force each body needs, then (backward pass) the force through its joint.
+    pub f: Vec<S6<T>>,
+    /// Each body's velocity relative to the fluid (one state: its drag comes afterwards).
+    pub vr: Vec<S6<T>>,
+    /// The drag wrench on each body (one state).
+    pub drag: Vec<S6<T>>,
+}
+
+impl<T: Real> RneaWork<T> {
+    /// A workspace for `n` bodies.
+    pub fn new(n: usize) -> Self {
+        RneaWork {
+            x: vec![Xf::Rz(T::zero(), T::zero()); n],
+            f: vec![S6::zero(); n],
+            vr: vec![S6::zero(); n],
+            drag: vec![S6::zero(); n],
+        }
+    }
+}
 
 /// The recursion, over any [`Real`] (one state, or a state per lane): the torques `tau` of
 /// the parts selected by `terms`, with `fext(i)` the external wrench on body `i`.
+///
+/// The drag of one state is computed after the forward pass, every cylinder of the arm side
+/// by side in SIMD lanes ([`bodies_drag`]); a batch, whose lanes are states, takes each
+/// body's drag as it goes.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn rnea_t<T: Real, R: Record<T>>(
@@ -188,11 +214,13 @@ pub(crate) fn rnea_t<T: Real, R: Record<T>>(
     qdd: &[T],
     fext: impl Fn(usize) -> Option<S6<T>>,
     terms: Terms,
-    work: &mut [(Xf<T>, S6<T>)],
+    work: &mut RneaWork<T>,
     tau: &mut [T],
     rec: &mut R,
 ) {
     let n = model.nv();
+    let drag_after = T::LANES == 1 && terms.drag && model.fluid.is_some();
+    let body_terms = Terms { drag: terms.drag && !drag_after, ..terms };
     let mut v = S6::zero();
     let mut a = S6::zero();
     let mut g = V3::splat(&model.gravity);
@@ -210,24 +238,46 @@ pub(crate) fn rnea_t<T: Real, R: Record<T>>(
             a = joint.to_child_t(&x, &a) + joint.motion_t(qdd[i]) + joint.cross_motion_t(&v, qd[i]);
         }
         // g_i = Rᵀ g_{i-1} ;  u_i = Rᵀ u_{i-1} (the uniform current, a pure translation field)
+        // (no closures in this loop: one left out of line would lose the batch's target features)
         g = joint.rot_to_child_t(&x, &g);
-        u = u.map(|u| joint.rot_to_child_t(&x, &u));
+        if let Some(ui) = u {
+            u = Some(joint.rot_to_child_t(&x, &ui));
+        }
         // f_i = I_i a_i + p_i(v_i, v_i - c_i)
         let body = &model.bodies[i];
-        let ia = terms.inertia.then(|| if body.wet { mul6_c(&body.inertia, &a) } else { mul_rigid_c(&body.rigid_body, &a) });
-        let f = bias_force_t(model, i, &v, u.as_ref(), &g, fext(i), terms, ia);
+        let ia = if !terms.inertia {
+            None
+        } else if body.wet {
+            Some(mul6_c(&body.inertia, &a))
+        } else {
+            Some(mul_rigid_c(&body.rigid_body, &a))
+        };
+        work.f[i] = bias_force_t(model, i, &v, u.as_ref(), &g, fext(i), body_terms, ia);
+        if drag_after {
+            work.vr[i] = match u {
+                Some(ui) => S6::new(v.w, v.v - ui),
+                None => v,
+            };
+        }
         rec.body(i, joint, &x, &v, &a, &g, u.as_ref());
-        work[i] = (x, f);
+        work.x[i] = x;
+    }
+    if drag_after {
+        // f_i -= f_drag,i(v_r,i)
+        bodies_drag(model, &work.vr, &mut work.drag);
+        for (f, d) in work.f.iter_mut().zip(&work.drag) {
+            *f -= *d;
+        }
     }
     for i in (0..n).rev() {
         // τ_i = S_iᵀ f_i ;  f_{i-1} += X_iᵀ f_i
         let joint = &model.joints[i];
-        let (x, f) = &work[i];
-        tau[i] = joint.project_t(f);
-        rec.force(i, f);
-        let f_parent = joint.to_parent_t(x, f);
+        let f = work.f[i];
+        tau[i] = joint.project_t(&f);
+        rec.force(i, &f);
+        let f_parent = joint.to_parent_t(&work.x[i], &f);
         if i > 0 {
-            work[i - 1].1 += f_parent;
+            work.f[i - 1] += f_parent;
         } else {
             rec.base(&f_parent);
         }

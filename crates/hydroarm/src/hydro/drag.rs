@@ -23,14 +23,14 @@ use std::sync::OnceLock;
 
 use super::{dnv_cd_infinite, dnv_length_factor, Cylinder, DragCoefficient};
 use crate::lanes::spatial::{fma, S6, V3};
-use crate::lanes::Real;
+use crate::lanes::{F64x4, Real};
 use crate::spatial::{Vec3, Vec6};
 
 /// `(ρ_min, n)`: `n` Gauss–Legendre nodes integrate to 1e-17 (`(64/15) ρ⁻²ⁿ/(ρ²-1)`) when the
 /// Bernstein parameter of the branch points is at least `ρ_min`; the first row that applies
 /// is used, and below the last the closed form. Two rules only: a batch evaluates, for its
 /// lanes, every method that one of them needs.
-const GL_RULES: [(f64, usize); 2] = [(57.95, 4), (9.55, 8)];
+const GL_RULES: [(f64, usize); 1] = [(57.95, 4)];
 
 /// Gauss–Legendre nodes and weights on [-1, 1], by Newton's method on `P_n` (n ≥ 1).
 pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
@@ -105,10 +105,13 @@ pub(crate) fn strip_moments_t<T: Real>(a: &V3<T>, b: &V3<T>, l: T, inv_l: T) -> 
     let aa = a.norm2();
     // B = 0 to rounding: |u_n| = |A| all along
     let b_zero = (c * l * l).le((aa * T::splat(f64::EPSILON * f64::EPSILON)).max(T::splat(1e-300)));
-    let na = aa.sqrt();
-    let mut j = [na * l, na * l * l * T::splat(0.5), na * l * l * l * T::splat(1.0 / 3.0)];
-    if T::all(b_zero) {
-        return j;
+    let mut j = [T::zero(); 3];
+    if T::any(b_zero) {
+        let na = aa.sqrt();
+        j = [na * l, na * l * l * T::splat(0.5), na * l * l * l * T::splat(1.0 / 3.0)];
+        if T::all(b_zero) {
+            return j;
+        }
     }
     let mut done = b_zero;
     let inv_c = T::splat(1.0) / c;
@@ -154,7 +157,10 @@ pub(crate) fn strip_moments_t<T: Real>(a: &V3<T>, b: &V3<T>, l: T, inv_l: T) -> 
     let left = t1.le(zero); // the whole cylinder before it
     let num = T::select(right, t1 + r1, T::select(left, r0 - t0, (t1 + r1) * (r0 - t0)));
     let den = T::select(right, t0 + r0, T::select(left, r1 - t1, h2));
-    let log_part = T::select(h2.ge(T::splat(1e-300)), h2 * (num / den).ln(), zero);
+    // lanes that take another method, or drop the log, take the log of 1 (a NaN or an
+    // infinity there would send the whole vector down the logarithm's slow path)
+    let use_log = T::and(T::not(done), h2.ge(T::splat(1e-300)));
+    let log_part = T::select(use_log, h2 * T::select(use_log, num / den, T::splat(1.0)).ln(), zero);
     let k0 = T::splat(0.5) * (t1 * r1 - t0 * r0 + log_part);
     let (r0c, r1c) = (r0 * r0 * r0, r1 * r1 * r1);
     let k1 = (r1c - r0c) * T::splat(1.0 / 3.0);
@@ -189,34 +195,188 @@ pub fn cylinder_drag(cyl: &Cylinder, vr: &Vec6, density: f64, nu: f64) -> Vec6 {
     cylinder_drag_t::<f64>(cyl, &S6::from(vr), density, nu).into()
 }
 
+/// A cylinder over lanes: the same one in every lane (a batch of states), or one of a
+/// state's cylinders in each ([`DragPack`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct CylLanes<T> {
+    /// First end point, body frame.
+    from: V3<T>,
+    /// Unit axis.
+    e: V3<T>,
+    /// Length and its reciprocal.
+    l: T,
+    inv_l: T,
+    /// `-½ ρ Cd D` (for a fixed `Cd`).
+    kd: T,
+    /// `-½ ρ Cf π D L`, the axial friction per squared axial speed.
+    kf: T,
+}
+
+impl<T: Real> CylLanes<T> {
+    /// `cyl` in every lane.
+    #[inline(always)]
+    fn splat(cyl: &Cylinder, density: f64) -> Self {
+        let cd = match cyl.cd {
+            DragCoefficient::Fixed(cd) => cd,
+            DragCoefficient::Dnv => 0.0,
+        };
+        CylLanes {
+            from: V3::splat(&cyl.from),
+            e: V3::splat(&cyl.axis),
+            l: T::splat(cyl.length),
+            inv_l: T::splat(1.0 / cyl.length),
+            kd: T::splat(-0.5 * density * cd * cyl.diameter),
+            kf: T::splat(-0.5 * density * cyl.cf * std::f64::consts::PI * cyl.diameter * cyl.length),
+        }
+    }
+}
+
+/// The velocity relative to the fluid along a cylinder: the axial speed `u_a` and the normal
+/// velocity `A + s B`.
+#[inline(always)]
+fn normal_velocity<T: Real>(g: &CylLanes<T>, vr: &S6<T>) -> (T, V3<T>, V3<T>) {
+    let u0 = vr.w.cross_add(&g.from, &vr.v);
+    let ua = u0.dot(&g.e);
+    (ua, g.e.scale_add(-ua, &u0), vr.w.cross(&g.e))
+}
+
+/// The wrench of the drag `kd |u_n| u_n` per unit length (and the axial friction, if `axial`).
+#[inline(always)]
+fn drag_wrench<T: Real>(g: &CylLanes<T>, ua: T, a: &V3<T>, b: &V3<T>, kd: T, axial: bool) -> S6<T> {
+    let j = strip_moments_t(a, b, g.l, g.inv_l);
+    let mut f = b.scale_add(j[1], &a.scale(j[0])).scale(kd);
+    let first_moment = b.scale_add(j[2], &a.scale(j[1])).scale(kd);
+    if axial {
+        f = g.e.scale_add(ua.abs() * ua * g.kf, &f);
+    }
+    S6::new(g.e.cross_add(&first_moment, &g.from.cross(&f)), f)
+}
+
 /// [`cylinder_drag`] over any [`Real`]: the same cylinder, a velocity per lane.
 #[inline(always)]
 pub(crate) fn cylinder_drag_t<T: Real>(cyl: &Cylinder, vr: &S6<T>, density: f64, nu: f64) -> S6<T> {
-    let (w, v) = (&vr.w, &vr.v);
-    let e = V3::splat(&cyl.axis);
-    let from = V3::splat(&cyl.from);
-    let l = cyl.length;
-    let u0 = *v + w.cross(&from);
-    let ua = u0.dot(&e);
-    let a = u0 - e.scale(ua);
-    let b = w.cross(&e);
-    let k = T::splat(-0.5 * density * cyl.diameter)
-        * match cyl.cd {
-            DragCoefficient::Fixed(cd) => T::splat(cd),
-            DragCoefficient::Dnv => {
-                // from the mean of |A + sB|² over the length, lane by lane (table look-ups)
-                let ms = a.norm2() + a.dot(&b).scale(l) + b.norm2().scale(l * l / 3.0);
-                T::from_fn(|i| drag_coefficient(cyl, ms.lane(i).max(0.0).sqrt(), nu))
+    let g = CylLanes::splat(cyl, density);
+    let (ua, a, b) = normal_velocity(&g, vr);
+    let kd = match cyl.cd {
+        DragCoefficient::Fixed(_) => g.kd,
+        DragCoefficient::Dnv => {
+            // from the mean of |A + sB|² over the length, lane by lane (table look-ups)
+            let l = cyl.length;
+            let ms = a.norm2() + a.dot(&b).scale(l) + b.norm2().scale(l * l / 3.0);
+            T::from_fn(|i| -0.5 * density * cyl.diameter * drag_coefficient(cyl, ms.lane(i).max(0.0).sqrt(), nu))
+        }
+    };
+    drag_wrench(&g, ua, &a, &b, kd, cyl.cf != 0.0)
+}
+
+/// Lanes of one [`DragPack`] group.
+type PackLanes = F64x4;
+
+/// A model's cylinders of fixed `Cd`, four at a time, for one state's drag in SIMD lanes
+/// (the cylinders of different bodies side by side), and the others.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct DragPack {
+    /// Groups of up to four cylinders: each lane's body, the number of lanes in use and
+    /// their geometry (unused lanes repeat the last cylinder).
+    groups: Vec<([usize; 4], usize, CylLanes<PackLanes>, bool)>,
+    /// `(body, cylinder)` of the cylinders whose `Cd` follows the Reynolds number.
+    single: Vec<(usize, usize)>,
+}
+
+impl DragPack {
+    /// The pack of `links`' cylinders in a fluid of `density`.
+    pub(crate) fn new(links: &[crate::model::Link], density: f64) -> DragPack {
+        let mut fixed = vec![];
+        let mut single = vec![];
+        for (i, link) in links.iter().enumerate() {
+            for (k, cyl) in link.cylinders.iter().enumerate() {
+                match cyl.cd {
+                    DragCoefficient::Fixed(_) => fixed.push((i, cyl)),
+                    DragCoefficient::Dnv => single.push((i, k)),
+                }
             }
-        };
-    let j = strip_moments_t(&a, &b, T::splat(l), T::splat(1.0 / l));
-    let mut f = (a.scale(j[0]) + b.scale(j[1])).scale(k);
-    let first_moment = (a.scale(j[1]) + b.scale(j[2])).scale(k);
-    if cyl.cf != 0.0 {
-        let kf = -0.5 * density * cyl.cf * std::f64::consts::PI * cyl.diameter * l;
-        f = e.scale(ua.abs() * ua.scale(kf)) + f;
+        }
+        let groups = fixed
+            .chunks(4)
+            .map(|chunk| {
+                let lane = |k: usize| chunk[k.min(chunk.len() - 1)];
+                let one: [CylLanes<f64>; 4] = std::array::from_fn(|k| CylLanes::splat(lane(k).1, density));
+                let v3 = |f: &dyn Fn(&CylLanes<f64>) -> V3<f64>| {
+                    V3(std::array::from_fn(|c| PackLanes::from_fn(|k| f(&one[k]).0[c])))
+                };
+                let geom = CylLanes {
+                    from: v3(&|g| g.from),
+                    e: v3(&|g| g.e),
+                    l: PackLanes::from_fn(|k| one[k].l),
+                    inv_l: PackLanes::from_fn(|k| one[k].inv_l),
+                    kd: PackLanes::from_fn(|k| one[k].kd),
+                    kf: PackLanes::from_fn(|k| one[k].kf),
+                };
+                let axial = chunk.iter().any(|(_, c)| c.cf != 0.0);
+                (std::array::from_fn(|k| lane(k).0), chunk.len(), geom, axial)
+            })
+            .collect();
+        DragPack { groups, single }
     }
-    S6::new(from.cross(&f) + e.cross(&first_moment), f)
+}
+
+/// The drag of one [`DragPack`] group.
+#[inline(always)]
+fn pack_group(geom: &CylLanes<PackLanes>, axial: bool, vr: &S6<PackLanes>) -> S6<PackLanes> {
+    let (ua, a, b) = normal_velocity(geom, vr);
+    drag_wrench(geom, ua, &a, &b, geom.kd, axial)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn pack_group_avx2(geom: &CylLanes<PackLanes>, axial: bool, vr: &S6<PackLanes>) -> S6<PackLanes> {
+    pack_group(geom, axial, vr)
+}
+
+/// Whether this CPU runs the pack's lanes (AVX2 and FMA).
+fn pack_runs() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        static RUNS: OnceLock<bool> = OnceLock::new();
+        *RUNS.get_or_init(|| std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma"))
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
+/// `out[i] = ` the drag wrench on body `i` of one state (`T::LANES == 1`), given each body's
+/// velocity relative to the fluid `vr[i]`: the cylinders of all bodies four at a time in
+/// SIMD lanes where the CPU has them, else one by one.
+pub(crate) fn bodies_drag<T: Real>(model: &crate::model::Model, vr: &[S6<T>], out: &mut [S6<T>]) {
+    debug_assert_eq!(T::LANES, 1);
+    let Some(fluid) = &model.fluid else { return };
+    for o in out.iter_mut() {
+        *o = S6::zero();
+    }
+    let pack = &model.drag_pack;
+    if pack_runs() {
+        for (bodies, count, geom, axial) in &pack.groups {
+            let part = |get: &dyn Fn(&S6<T>) -> T| PackLanes::from_fn(|k| get(&vr[bodies[k]]).lane(0));
+            let v = S6::from_array([0, 1, 2, 3, 4, 5].map(|c| part(&|s: &S6<T>| s.get(c))));
+            // SAFETY: `pack_runs` checked the CPU features.
+            #[cfg(target_arch = "x86_64")]
+            let d = unsafe { pack_group_avx2(geom, *axial, &v) };
+            #[cfg(not(target_arch = "x86_64"))]
+            let d = pack_group(geom, *axial, &v);
+            for (k, &i) in bodies.iter().enumerate().take(*count) {
+                out[i] += S6::from_array([0, 1, 2, 3, 4, 5].map(|c| T::splat(d.get(c).lane(k))));
+            }
+        }
+    } else {
+        for (i, link) in model.links.iter().enumerate() {
+            for cyl in link.cylinders.iter().filter(|c| matches!(c.cd, DragCoefficient::Fixed(_))) {
+                out[i] += cylinder_drag_t(cyl, &vr[i], fluid.density, fluid.kinematic_viscosity);
+            }
+        }
+    }
+    for &(i, k) in &pack.single {
+        out[i] += cylinder_drag_t(&model.links[i].cylinders[k], &vr[i], fluid.density, fluid.kinematic_viscosity);
+    }
 }
 
 #[cfg(test)]
@@ -256,13 +416,20 @@ mod tests {
         j
     }
 
-    fn check(a: Vec3, b: Vec3, l: f64) {
+    /// Largest relative error of the three moments against the reference.
+    fn error(a: Vec3, b: Vec3, l: f64) -> f64 {
         let got = strip_moments(&a, &b, l);
         let want = reference(&a, &b, l);
-        for k in 0..3 {
-            let err = (got[k] - want[k]).abs() / want[k].abs().max(1e-300);
-            assert!(err < 1e-12, "J{k}: {} vs {} (rel {err:e}) for A={a:?} B={b:?} L={l}", got[k], want[k]);
-        }
+        (0..3).map(|k| (got[k] - want[k]).abs() / want[k].abs().max(1e-300)).fold(0.0, f64::max)
+    }
+
+    fn check_to(a: Vec3, b: Vec3, l: f64, tol: f64) {
+        let err = error(a, b, l);
+        assert!(err < tol, "rel {err:e} for A={a:?} B={b:?} L={l}");
+    }
+
+    fn check(a: Vec3, b: Vec3, l: f64) {
+        check_to(a, b, l, 1e-12)
     }
 
     /// A small deterministic generator so the test needs no dependency.
@@ -296,6 +463,7 @@ mod tests {
         // each method is tested where it takes over from the next
         let l = 0.4;
         let b = Vec3::new(0.0, 1.7, 0.0);
+        let mut worst = 0.0f64;
         for k in 0..=400 {
             let dist = 0.5 * l * 1.02f64.powi(k) - 0.5 * l; // from the nearer end
             for (side, h) in [(1.0, 0.0), (1.0, 0.3), (-1.0, 0.05), (0.0, 1.0)] {
@@ -303,9 +471,13 @@ mod tests {
                 let h = if side == 0.0 { dist + 1e-3 } else { h * dist };
                 // A + s B = B (s - s₀) + h |B| n with n ⟂ B
                 let a = -s0 * b + Vec3::new(0.0, 0.0, h * b.norm());
-                check(a, b, l);
+                worst = worst.max(error(a, b, l));
             }
         }
+        // the closed form loses about (distance / L)³ ulps to cancellation, up to ρ = 57.95
+        // where Gauss–Legendre takes over: 5e-12 at most, against the 1e-9 required
+        println!("worst relative error over the sweep: {worst:e}");
+        assert!(worst < 5e-12, "worst {worst:e}");
     }
 
     #[test]
