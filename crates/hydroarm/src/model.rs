@@ -9,7 +9,7 @@ use nalgebra::{DMatrix, DVector};
 use crate::error::{Error, Result};
 use crate::hydro::drag::DragPack;
 use crate::hydro::{cylinder_added_mass, Cylinder, Fluid};
-use crate::lanes::spatial::{fma, Pose as LPose, M3, S6, V3};
+use crate::lanes::spatial::{fma, Pose as LPose, Sym6, M3, S6, V3};
 use crate::lanes::Real;
 use crate::spatial::{join, rigid_inertia, skew, Mat3, Mat6, Pose, RigidInertia, Vec3, Vec6};
 
@@ -321,6 +321,36 @@ impl Joint {
                 }
             }
             _ => self.pose_t(x).force_to_parent(f),
+        }
+    }
+
+    /// `Xᵀ I X`: a spatial inertia of the body seen from its parent (composite, articulated).
+    #[inline(always)]
+    pub(crate) fn inertia_to_parent_t<T: Real>(&self, x: &Xf<T>, i: &Sym6<T>) -> Sym6<T> {
+        match (x, &self.steps) {
+            (Xf::Rz(cz, sz), Some(steps)) => match *steps {
+                Steps::Mdh { c, s, a, d } => i
+                    .shift_axis::<2>(T::splat(d))
+                    .conj_rz(*cz, *sz)
+                    .shift_axis::<0>(T::splat(a))
+                    .conj_rx(T::splat(c), T::splat(s)),
+                Steps::Dh { c, s, a, d } => i
+                    .conj_rx(T::splat(c), T::splat(s))
+                    .shift_axis::<0>(T::splat(a))
+                    .shift_axis::<2>(T::splat(d))
+                    .conj_rz(*cz, *sz),
+            },
+            _ => i.to_parent(&self.pose_t(x)),
+        }
+    }
+
+    /// [`inertia_times_s`](Self::inertia_times_s) over any [`Real`].
+    #[inline(always)]
+    pub(crate) fn inertia_times_s_t<T: Real>(&self, i: &Sym6<T>) -> S6<T> {
+        match self.subspace {
+            Subspace::RevoluteZ => i.col(2),
+            Subspace::PrismaticZ => i.col(5),
+            Subspace::General => i.mul(&S6::splat(&self.s)),
         }
     }
 
@@ -682,8 +712,9 @@ pub struct Data {
     pub cv: Vec<Vec6>,
     /// Joint accelerations (aba).
     pub qdd: DVector<f64>,
-    /// The recursion's own workspace (rnea).
+    /// The recursions' own workspaces (rnea, aba).
     pub(crate) work: crate::algo::rnea::RneaWork<f64>,
+    pub(crate) aba: crate::algo::aba::AbaWork<f64>,
 }
 
 impl Data {
@@ -709,6 +740,7 @@ impl Data {
             cv: vec![Vec6::zeros(); n],
             qdd: DVector::zeros(n),
             work: crate::algo::rnea::RneaWork::new(n),
+            aba: crate::algo::aba::AbaWork::new(n),
         }
     }
 }

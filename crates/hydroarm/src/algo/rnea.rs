@@ -38,22 +38,7 @@ impl Terms {
 /// (`M_A (v ×m c)` is the rate of change of the current's body-frame components: the fluid
 /// velocity is constant in the base frame, so `ν̇_r = a + v ×m c`, and `v ×m c = [0; ω × u_c]`.)
 /// `u` is the current `u_c` in body coordinates; without one (`None`) the velocity terms are
-/// `v ×* ((I_rb + M_A) v)`.
-#[inline]
-pub(crate) fn bias_force(
-    model: &Model,
-    i: usize,
-    v: &Vec6,
-    u: Option<&Vec3>,
-    g: &Vec3,
-    fext: Option<&Vec6>,
-    terms: Terms,
-) -> Vec6 {
-    let u = u.map(|u| V3::from(*u));
-    bias_force_t(model, i, &S6::from(v), u.as_ref(), &V3::from(*g), fext.map(S6::from), terms, None).into()
-}
-
-/// [`bias_force`] over any [`Real`], added to `acc` (`None`: nothing yet).
+/// `v ×* ((I_rb + M_A) v)`. The result is added to `p` (`None`: nothing yet), over any [`Real`].
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn bias_force_t<T: Real>(

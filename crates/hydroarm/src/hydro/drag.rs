@@ -356,15 +356,23 @@ pub(crate) fn bodies_drag<T: Real>(model: &crate::model::Model, vr: &[S6<T>], ou
     let pack = &model.drag_pack;
     if pack_runs() {
         for (bodies, count, geom, axial) in &pack.groups {
-            let part = |get: &dyn Fn(&S6<T>) -> T| PackLanes::from_fn(|k| get(&vr[bodies[k]]).lane(0));
-            let v = S6::from_array([0, 1, 2, 3, 4, 5].map(|c| part(&|s: &S6<T>| s.get(c))));
+            let mut v = [PackLanes::zero(); 6];
+            for (c, vc) in v.iter_mut().enumerate() {
+                *vc = PackLanes::from_fn(|k| vr[bodies[k]].get(c).lane(0));
+            }
+            let v = S6::from_array(v);
             // SAFETY: `pack_runs` checked the CPU features.
             #[cfg(target_arch = "x86_64")]
             let d = unsafe { pack_group_avx2(geom, *axial, &v) };
             #[cfg(not(target_arch = "x86_64"))]
             let d = pack_group(geom, *axial, &v);
+            let d = d.to_array();
             for (k, &i) in bodies.iter().enumerate().take(*count) {
-                out[i] += S6::from_array([0, 1, 2, 3, 4, 5].map(|c| T::splat(d.get(c).lane(k))));
+                let mut o = out[i].to_array();
+                for (o, dc) in o.iter_mut().zip(&d) {
+                    *o += T::splat(dc.lane(k));
+                }
+                out[i] = S6::from_array(o);
             }
         }
     } else {

@@ -6,6 +6,29 @@
 //! across the lanes.
 
 use super::Real;
+
+/// `[e(0), e(1), e(2)]` with `$j` the index: an array built in place (`[0, 1, 2].map(f)` is
+/// a call that is not always inlined, and one left out of line loses the caller's target
+/// features).
+macro_rules! each3 {
+    (|$j:ident| $e:expr) => {
+        [
+            {
+                let $j = 0usize;
+                $e
+            },
+            {
+                let $j = 1usize;
+                $e
+            },
+            {
+                let $j = 2usize;
+                $e
+            },
+        ]
+    };
+}
+pub(crate) use each3;
 use crate::spatial::{Mat3, Mat6, Pose as PoseF, RigidInertia, Vec3, Vec6};
 
 /// A 3-vector.
@@ -403,5 +426,187 @@ impl From<Pose<f64>> for PoseF {
     #[inline(always)]
     fn from(x: Pose<f64>) -> PoseF {
         PoseF { r: x.r.into(), p: x.p.into() }
+    }
+}
+
+/// A symmetric spatial inertia (rigid, composite or articulated) `I = [A B; Bᵀ C]` in 3×3
+/// blocks, `A` and `C` symmetric: `I [ω; v] = [A ω + B v; Bᵀ ω + C v]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sym6<T> {
+    /// Rotational block.
+    pub a: M3<T>,
+    /// Coupling block.
+    pub b: M3<T>,
+    /// Translational block.
+    pub c: M3<T>,
+}
+
+impl<T: Real> M3<T> {
+    /// Entry at row `i`, column `j`.
+    #[inline(always)]
+    pub fn at(&self, i: usize, j: usize) -> T {
+        self.0[j][i]
+    }
+    /// The transpose.
+    #[inline(always)]
+    pub fn transpose(&self) -> Self {
+        let m = &self.0;
+        M3([[m[0][0], m[1][0], m[2][0]], [m[0][1], m[1][1], m[2][1]], [m[0][2], m[1][2], m[2][2]]])
+    }
+    /// `self + n`.
+    #[inline(always)]
+    pub fn add(&self, n: &Self) -> Self {
+        M3(each3!(|j| (V3(self.0[j]) + V3(n.0[j])).0))
+    }
+    /// `self - n`.
+    #[inline(always)]
+    pub fn sub(&self, n: &Self) -> Self {
+        M3(each3!(|j| (V3(self.0[j]) - V3(n.0[j])).0))
+    }
+    /// `self · n`.
+    #[inline(always)]
+    pub fn matmul(&self, n: &Self) -> Self {
+        M3::from_columns(self.mul(&n.col(0)), self.mul(&n.col(1)), self.mul(&n.col(2)))
+    }
+    /// `R self Rᵀ` for `R = Rz` with cosine `c` and sine `s`.
+    #[inline(always)]
+    pub fn conj_rz(&self, c: T, s: T) -> Self {
+        // rows: r0' = c r0 - s r1, r1' = s r0 + c r1 ; then the same on the columns
+        let m = &self.0;
+        let l: [[T; 3]; 3] = each3!(|j| [fma(c, m[j][0], -(s * m[j][1])), fma(s, m[j][0], c * m[j][1]), m[j][2]]);
+        M3([
+            [fma(c, l[0][0], -(s * l[1][0])), fma(c, l[0][1], -(s * l[1][1])), fma(c, l[0][2], -(s * l[1][2]))],
+            [fma(s, l[0][0], c * l[1][0]), fma(s, l[0][1], c * l[1][1]), fma(s, l[0][2], c * l[1][2])],
+            l[2],
+        ])
+    }
+    /// `R self Rᵀ` for `R = Rx` with cosine `c` and sine `s`.
+    #[inline(always)]
+    pub fn conj_rx(&self, c: T, s: T) -> Self {
+        let m = &self.0;
+        let l: [[T; 3]; 3] = each3!(|j| [m[j][0], fma(c, m[j][1], -(s * m[j][2])), fma(s, m[j][1], c * m[j][2])]);
+        M3([
+            l[0],
+            [fma(c, l[1][0], -(s * l[2][0])), fma(c, l[1][1], -(s * l[2][1])), fma(c, l[1][2], -(s * l[2][2]))],
+            [fma(s, l[1][0], c * l[2][0]), fma(s, l[1][1], c * l[2][1]), fma(s, l[1][2], c * l[2][2])],
+        ])
+    }
+    /// `[t e_k]× self` for the axis `k` (0: x, 2: z).
+    #[inline(always)]
+    fn axis_cross_mul<const K: usize>(&self, t: T) -> Self {
+        let m = &self.0;
+        let z = T::zero();
+        // [t e_x]× rows (0, -t r2, t r1) ; [t e_z]× rows (-t r1, t r0, 0)
+        M3(each3!(|j| match K {
+            0 => [z, -(t * m[j][2]), t * m[j][1]],
+            _ => [-(t * m[j][1]), t * m[j][0], z],
+        }))
+    }
+    /// `self [t e_k]×`.
+    #[inline(always)]
+    fn mul_axis_cross<const K: usize>(&self, t: T) -> Self {
+        let m = &self.0;
+        let z = [T::zero(); 3];
+        // [t e_x]× columns (0, t e_z, -t e_y) ; [t e_z]× columns (t e_y, -t e_x, 0)
+        match K {
+            0 => M3([z, V3(m[2]).scale(t).0, V3(m[1]).scale(-t).0]),
+            _ => M3([V3(m[1]).scale(t).0, V3(m[0]).scale(-t).0, z]),
+        }
+    }
+}
+
+/// `m - x yᵀ` (column `j`: `m_j - y_j x`).
+#[inline(always)]
+fn sub_outer3<T: Real>(m: &M3<T>, x: &V3<T>, y: &V3<T>) -> M3<T> {
+    M3(each3!(|j| x.scale_add(-y.0[j], &V3(m.0[j])).0))
+}
+
+/// `[p]× m`, column by column.
+#[inline(always)]
+fn cross_cols<T: Real>(p: &V3<T>, m: &M3<T>) -> M3<T> {
+    M3(each3!(|j| p.cross(&m.col(j)).0))
+}
+
+impl<T: Real> Sym6<T> {
+    /// A constant of the model in every lane.
+    #[inline(always)]
+    pub fn splat(m: &Mat6) -> Self {
+        Sym6 {
+            a: M3::splat(&m.fixed_view::<3, 3>(0, 0).into_owned()),
+            b: M3::splat(&m.fixed_view::<3, 3>(0, 3).into_owned()),
+            c: M3::splat(&m.fixed_view::<3, 3>(3, 3).into_owned()),
+        }
+    }
+    /// `I x`.
+    #[inline(always)]
+    pub fn mul(&self, x: &S6<T>) -> S6<T> {
+        let bt = self.b.transpose();
+        S6 { w: self.a.mul(&x.w) + self.b.mul(&x.v), v: bt.mul(&x.w) + self.c.mul(&x.v) }
+    }
+    /// Column `k` of the 6×6 matrix.
+    #[inline(always)]
+    pub fn col(&self, k: usize) -> S6<T> {
+        if k < 3 {
+            // [A e_k; Bᵀ e_k]
+            S6 { w: self.a.col(k), v: V3([self.b.at(k, 0), self.b.at(k, 1), self.b.at(k, 2)]) }
+        } else {
+            S6 { w: self.b.col(k - 3), v: self.c.col(k - 3) }
+        }
+    }
+    /// `self + o`.
+    #[inline(always)]
+    pub fn add(&self, o: &Self) -> Self {
+        Sym6 { a: self.a.add(&o.a), b: self.b.add(&o.b), c: self.c.add(&o.c) }
+    }
+    /// `self - u uᵀ k`.
+    #[inline(always)]
+    pub fn sub_outer(&self, u: &S6<T>, k: T) -> Self {
+        let uk = u.scale(k);
+        Sym6 { a: sub_outer3(&self.a, &uk.w, &u.w), b: sub_outer3(&self.b, &uk.w, &u.v), c: sub_outer3(&self.c, &uk.v, &u.v) }
+    }
+    /// `R I Rᵀ` blockwise for `R = Rz(c, s)`: the inertia seen in the axes before the rotation.
+    #[inline(always)]
+    pub fn conj_rz(&self, c: T, s: T) -> Self {
+        Sym6 { a: self.a.conj_rz(c, s), b: self.b.conj_rz(c, s), c: self.c.conj_rz(c, s) }
+    }
+    /// The same for `R = Rx(c, s)`.
+    #[inline(always)]
+    pub fn conj_rx(&self, c: T, s: T) -> Self {
+        Sym6 { a: self.a.conj_rx(c, s), b: self.b.conj_rx(c, s), c: self.c.conj_rx(c, s) }
+    }
+    /// The inertia about the parent's origin, the child's at `t e_k` (0: x, 2: z):
+    /// `C_p = C`, `B_p = B + [p]× C`, `A_p = A - B[p]× + [p]×Bᵀ - [p]× C [p]×`.
+    #[inline(always)]
+    pub fn shift_axis<const K: usize>(&self, t: T) -> Self {
+        let k = self.b.mul_axis_cross::<K>(t);
+        let pc = self.c.axis_cross_mul::<K>(t);
+        let pcp = pc.mul_axis_cross::<K>(t);
+        // -B[p]× + [p]×Bᵀ = -(K + Kᵀ)
+        Sym6 { a: self.a.sub(&k.add(&k.transpose())).sub(&pcp), b: self.b.add(&pc), c: self.c }
+    }
+    /// `Xᵀ I X` for a general pose (`x_parent = R x_child + p`).
+    #[inline(always)]
+    pub fn to_parent(&self, x: &Pose<T>) -> Self {
+        let (r, rt) = (&x.r, x.r.transpose());
+        let (a, b, c) = (r.matmul(&self.a).matmul(&rt), r.matmul(&self.b).matmul(&rt), r.matmul(&self.c).matmul(&rt));
+        let pc = cross_cols(&x.p, &c);
+        let bp = b.add(&pc);
+        let cross = cross_cols(&x.p, &b.transpose());
+        // - [p]× C [p]× = ([p]× ([p]× C)ᵀ)ᵀ
+        let ap = a.add(&cross).add(&cross.transpose()).add(&cross_cols(&x.p, &pc.transpose()).transpose());
+        Sym6 { a: ap, b: bp, c }
+    }
+    /// Lane `k` as a 6×6 matrix.
+    pub fn lane(&self, k: usize) -> Mat6 {
+        let mut m = Mat6::zeros();
+        for j in 0..3 {
+            for i in 0..3 {
+                m[(i, j)] = self.a.0[j][i].lane(k);
+                m[(i, j + 3)] = self.b.0[j][i].lane(k);
+                m[(j + 3, i)] = self.b.0[j][i].lane(k);
+                m[(i + 3, j + 3)] = self.c.0[j][i].lane(k);
+            }
+        }
+        m
     }
 }
