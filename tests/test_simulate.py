@@ -65,22 +65,30 @@ def test_exact_wet_feedforward_tracks_below_1e5_and_dry_is_worse(arm):
 
 def test_energy_is_kept_in_vacuum_without_torque(arm):
     dry = arm.with_fluid(None)
-    common = dict(
-        controller=sim.PDFeedforward(kp=0.0, kd=0.0, model="none"), duration=10.0, dt=1e-3,
-        initial_q=[0.3, 0.9, -0.4], initial_qd=[1.0, -0.5, 2.0], record_terms=False,
-    )
-    rk = ha.simulate(dry, **common)
+    common = dict(duration=10.0, initial_q=[0.3, 0.9, -0.4], initial_qd=[1.0, -0.5, 2.0], record_terms=False)
+    free = sim.PDFeedforward(kp=0.0, kd=0.0, model="none")
+    rk = ha.simulate(dry, controller=free, dt=1e-3, **common)
     assert not rk.tau.any()
     kinetic, e = energy(dry, rk.q, rk.qd)
-    scale = max(abs(e[0]), kinetic.max())
-    assert np.abs(e - e[0]).max() / scale < 1e-6
-    tol = 1e-10
-    dp = ha.simulate(dry, integrator="dopri5", rtol=tol, atol=tol, **{**common, "controller": sim.PDFeedforward(kp=0.0, kd=0.0, model="none", rate=10.0)})
-    assert dp.steps < rk.steps and len(dp.t) == len(rk.t)
-    _, e = energy(dry, dp.q, dp.qd)
-    # each step's local error is below the tolerance: the drift is below tol per step
-    assert np.abs(e - e[0]).max() / scale < tol * dp.steps
-    assert np.abs(dp.q - rk.q).max() < 1e-6
+    scale = max(abs(e[0]), kinetic.max())  # 12.9 J
+    assert np.abs(e - e[0]).max() / scale < 1e-6  # measured 3.9e-11
+    # Dormand-Prince bounds each step's local error, not the energy: over the run the drift is
+    # a steady multiple of rtol (tolerance proportionality). Measured, atol = rtol, steps ending
+    # on 10 Hz ticks, the 1 ms samples from the dense output: drift 7.9e-7 and 9.2e-10 (7.9 and
+    # 9.2 rtol) at rtol 1e-7 and 1e-10, in 411 and 1515 steps; largest q error against RK4 at
+    # 0.25 ms 2.0e-5 and 1.3e-8 (198 and 128 rtol). Bounds about 3 times those ratios.
+    slow = sim.PDFeedforward(kp=0.0, kd=0.0, model="none", rate=10.0)
+    q_ref = ha.simulate(dry, controller=slow, dt=2.5e-4, **common).q[::4]
+    drift = {}
+    for tol in (1e-7, 1e-10):
+        dp = ha.simulate(dry, integrator="dopri5", rtol=tol, atol=tol, controller=slow, dt=1e-3, **common)
+        assert dp.steps < rk.steps and len(dp.t) == len(rk.t)
+        _, e = energy(dry, dp.q, dp.qd)
+        drift[tol] = np.abs(e - e[0]).max() / scale
+        assert drift[tol] < 30 * tol, (tol, drift[tol])
+        assert np.abs(dp.q - q_ref).max() < 600 * tol
+    # 1000 times tighter, the drift is more than 100 times smaller (measured 860)
+    assert drift[1e-7] > 100 * drift[1e-10]
 
 
 def test_torque_and_speed_limits_are_respected(arm):

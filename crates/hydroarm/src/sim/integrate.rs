@@ -81,10 +81,24 @@ pub(crate) struct Dopri5 {
     tmp: Vec<f64>,
     /// Dense-output coefficients of the last accepted step.
     r: [Vec<f64>; 5],
+    /// The error norm of the last accepted step, at least 1e-4 (Hairer's `facold`, the
+    /// proportional part of the step-size rule; kept across hold intervals).
+    err_old: f64,
+    /// Whether the step just tried was rejected: the accepted retry may not grow the step.
+    reject: bool,
     /// Steps accepted and rejected, for the record.
     pub accepted: usize,
     pub rejected: usize,
 }
+
+// Hairer's `dopri5` step-size rule, with its defaults: safety factor, the bounds of h_new / h,
+// and the Lund stabilisation (PI control) β.
+const SAFE: f64 = 0.9;
+const FAC_MIN: f64 = 0.2;
+const FAC_MAX: f64 = 10.0;
+const BETA: f64 = 0.04;
+/// The exponent of the current error, `1/5 - 0.75 β` (1/5 without the PI part).
+const EXPO: f64 = 0.2 - 0.75 * BETA;
 
 impl Dopri5 {
     pub fn new(m: usize, rtol: f64, atol: f64, h: f64) -> Self {
@@ -96,9 +110,43 @@ impl Dopri5 {
             y1: vec![0.0; m],
             tmp: vec![0.0; m],
             r: std::array::from_fn(|_| vec![0.0; m]),
+            err_old: 1e-4,
+            reject: false,
             accepted: 0,
             rejected: 0,
         }
+    }
+
+    /// Hairer's step-size rule (his `dopri5.f`, with its defaults; *Solving ODEs I* §II.4),
+    /// given the error norm `err` of a step of size `h`; returns whether the step is accepted
+    /// and sets the size of the next try:
+    /// - rejected (`err > 1`): `h · max(0.9 err^-α, 0.2)`, `α = 1/5 - 0.75 β`;
+    /// - accepted: `h · clamp(0.9 err^-α err_old^β, 0.2, 10)` (PI control: `err_old` is the
+    ///   previous accepted step's error, at least 1e-4), and no larger than `h` right after a
+    ///   rejection (which would most likely be rejected again);
+    /// - accepted and `cut` (shortened to end on the interval's end): the step size it would
+    ///   give says nothing about the solution's scale, and the next interval goes on with
+    ///   the step size and `err_old` of the last full step.
+    fn control(&mut self, h: f64, err: f64, cut: bool) -> bool {
+        // (err = 0: fac11 = 0, the quotients are infinite and the bounds give the factor)
+        let fac11 = err.powf(EXPO);
+        if err > 1.0 {
+            self.rejected += 1;
+            self.reject = true;
+            self.h = h * (SAFE / fac11).max(FAC_MIN);
+            return false;
+        }
+        self.accepted += 1;
+        if !cut {
+            let mut h_new = h * (SAFE * self.err_old.powf(BETA) / fac11).clamp(FAC_MIN, FAC_MAX);
+            if self.reject {
+                h_new = h_new.min(h);
+            }
+            self.h = h_new;
+            self.err_old = err.max(1e-4);
+        }
+        self.reject = false;
+        true
     }
 
     /// Integrate `y` from `t0` to `t1` (the right-hand side fixed over the interval), given
@@ -122,8 +170,13 @@ impl Dopri5 {
         // FSAL: k1 of the first step is f(y0); afterwards the last stage of the previous step
         self.k[0].copy_from_slice(f0);
         while t < t1 {
-            let last = self.h >= t1 - t;
+            // a step that would end within 1 % of t1 is stretched to it (Hairer's rule: no sliver
+            // step after it); one that would pass t1 is cut there
+            let last = t + 1.01 * self.h >= t1;
             let h = if last { t1 - t } else { self.h };
+            // a step cut at t1 says little about the step size to use: it leaves the controller's
+            // state as it was (the hold intervals chain, so the next one starts where this left)
+            let cut = last && h < self.h;
             // stages: k_s = f(y + h Σ_{j<s} a_sj k_j), s = 2..7 (stage 7 at the 5th-order solution)
             for s in 1..7 {
                 for j in 0..m {
@@ -153,14 +206,9 @@ impl Dopri5 {
             if !err.is_finite() {
                 return Err(t);
             }
-            // h_new = h · clamp(0.9 err^(-1/5), 0.2, 5)
-            let factor = if err == 0.0 { 5.0 } else { (0.9 * err.powf(-0.2)).clamp(0.2, 5.0) };
-            if err > 1.0 {
-                self.rejected += 1;
-                self.h = h * factor.min(1.0);
+            if !self.control(h, err, cut) {
                 continue;
             }
-            self.accepted += 1;
             // dense output: y(t + θh) = r0 + θ (r1 + (1-θ) (r2 + θ (r3 + (1-θ) r4)))
             for j in 0..m {
                 let dy = self.y1[j] - y[j];
@@ -189,10 +237,97 @@ impl Dopri5 {
             let (k0, rest) = self.k.split_at_mut(1);
             k0[0].copy_from_slice(&rest[5]);
             t = t_new;
-            if !last {
-                self.h = h * factor;
-            }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `ẋ = v, v̇ = -x`: the solution from `(1, 0)` is `(cos t, -sin t)`.
+    struct Oscillator;
+
+    impl Rhs for Oscillator {
+        fn eval(&mut self, y: &[f64], dy: &mut [f64]) {
+            dy[0] = y[1];
+            dy[1] = -y[0];
+        }
+    }
+
+    /// One step of size `h` from `(1, 0)` (tolerances so loose that it is accepted), sampled
+    /// at `θ h` from the dense output: the errors at `θ h` and at `h`.
+    fn one_step(h: f64, theta: f64) -> (f64, f64) {
+        let mut dp = Dopri5::new(2, 1.0, 1.0, h);
+        let mut y = [1.0, 0.0];
+        let mut mid = [0.0; 2];
+        dp.advance(&mut Oscillator, &mut y, &[0.0, -1.0], 0.0, h, &[theta * h], |_, ys| mid.copy_from_slice(ys)).unwrap();
+        assert_eq!((dp.accepted, dp.rejected), (1, 0));
+        let t = theta * h;
+        let e_mid = (mid[0] - t.cos()).hypot(mid[1] + t.sin());
+        let e_end = (y[0] - h.cos()).hypot(y[1] + h.sin());
+        (e_mid, e_end)
+    }
+
+    #[test]
+    fn the_step_is_of_order_5_and_the_dense_output_of_order_4() {
+        // local errors: O(h^6) at the step's end, O(h^5) inside it; halving h divides them by
+        // 64 and 32 (measured from h = 0.2: 64.7 at the end; 32.3, 32.8, 34.7 at θ = 0.3, 0.5,
+        // 0.8). An interpolant of lower order (a cubic Hermite one: 16) fails this.
+        for theta in [0.3, 0.5, 0.8] {
+            let (m1, e1) = one_step(0.2, theta);
+            let (m2, e2) = one_step(0.1, theta);
+            assert!((e1 / e2 - 64.0).abs() < 6.0, "end: {e1:e} / {e2:e}");
+            assert!((m1 / m2 - 32.0).abs() < 5.0, "θ = {theta}: {m1:e} / {m2:e}");
+        }
+        // the interpolant meets the step's end
+        let (m, e) = one_step(0.2, 1.0);
+        assert!((m - e).abs() < 1e-16, "{m:e} vs {e:e}");
+    }
+
+    #[test]
+    fn the_step_size_rule_is_hairers() {
+        let mut dp = Dopri5::new(1, 1e-6, 1e-6, 0.1);
+        // rejected: shrink by 0.9 err^-0.17, at most fivefold
+        assert!(!dp.control(0.1, 2.0, false));
+        assert!((dp.h - 0.1 * 0.9 * 2f64.powf(-EXPO)).abs() < 1e-15);
+        assert!(!dp.control(0.1, 1e6, false));
+        assert_eq!(dp.h, 0.1 * FAC_MIN);
+        // accepted right after a rejection: no growth, however small the error
+        assert!(dp.control(0.02, 1e-3, false));
+        assert_eq!(dp.h, 0.02);
+        // then: grow by 0.9 err^-0.17 err_old^0.04, at most tenfold (also for err = 0)
+        assert!(dp.control(0.02, 0.5, false));
+        let want = 0.02 * 0.9 * 0.5f64.powf(-EXPO) * 1e-3f64.powf(BETA);
+        assert!((dp.h - want).abs() < 1e-15, "{} vs {want}", dp.h);
+        assert!(dp.control(0.02, 0.0, false));
+        assert_eq!(dp.h, 0.02 * FAC_MAX);
+        // a step cut at the interval's end changes neither the step size nor err_old
+        let (h, old) = (dp.h, dp.err_old);
+        assert!(dp.control(1e-4, 1e-9, true));
+        assert_eq!((dp.h, dp.err_old), (h, old));
+        assert_eq!((dp.accepted, dp.rejected), (4, 2));
+    }
+
+    #[test]
+    fn the_global_error_is_proportional_to_the_tolerance() {
+        // over 20 s (about 3 periods) the error at the end scales with rtol = atol: 1000 times
+        // tighter gives errors 1000 times smaller (measured 6.5e-6 and 6.2e-9) in 1000^(1/5) ≈ 4
+        // times the steps (81 and 314, none rejected); a controller that ignored the tolerance
+        // or used a wrong error exponent would fail it
+        let run = |tol: f64| {
+            let mut dp = Dopri5::new(2, tol, tol, 1e-3);
+            let mut y = [1.0, 0.0];
+            dp.advance(&mut Oscillator, &mut y, &[0.0, -1.0], 0.0, 20.0, &[], |_, _| {}).unwrap();
+            ((y[0] - 20f64.cos()).hypot(y[1] + 20f64.sin()), dp.accepted, dp.rejected)
+        };
+        let (e6, n6, r6) = run(1e-6);
+        let (e9, n9, r9) = run(1e-9);
+        assert!(e6 < 2e-5 && e9 < 2e-8, "{e6:e}, {e9:e}");
+        assert!((300.0..3000.0).contains(&(e6 / e9)), "{e6:e} / {e9:e}");
+        let ratio = n9 as f64 / n6 as f64;
+        assert!((3.0..5.5).contains(&ratio), "steps {n6} -> {n9}");
+        assert!(r6 + r9 <= 2, "rejected {r6}, {r9}");
     }
 }

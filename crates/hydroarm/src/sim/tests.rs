@@ -2,6 +2,7 @@
 //! the breakdown sums to the torque, the references are smooth, divergence is reported.
 
 use super::*;
+use crate::algo::aba::aba_unchecked;
 use crate::algo::crba::crba_unchecked;
 use crate::algo::kinematics::kinematics;
 use crate::io::load_builtin;
@@ -84,50 +85,92 @@ fn dry_feedforward_in_water_tracks_worse() {
     assert!(en > ed, "no feedforward {en} vs dry {ed}");
 }
 
-#[test]
-fn rk4_keeps_energy_in_vacuum() {
-    let arm = lin2010().with_fluid(None);
-    let mut sim = Simulation::new(seed_reference(), pd(ModelChoice::None, 0.0, 0.0), 3, 10.0, 1e-3);
+/// The vacuum, zero-torque case of the energy tests: lin2010 in air (payload held), 10 s from
+/// `q = (0.3, 0.9, -0.4)`, `q̇ = (1, -0.5, 2)`, with a controller at `rate` Hz and `dt` samples.
+fn free_swing(rate: f64, dt: f64) -> Simulation {
+    let mut sim = Simulation::new(seed_reference(), pd(ModelChoice::None, 0.0, 0.0), 3, 10.0, dt);
     sim.initial = Some((vec![0.3, 0.9, -0.4], vec![1.0, -0.5, 2.0]));
     sim.record_terms = false;
-    let run = simulate(&arm, &sim, None).unwrap();
-    assert!(run.tau.iter().all(|t| *t == 0.0));
-    let mut data = Data::new(&arm);
-    let e: Vec<f64> = rows(&run.q, 3).zip(rows(&run.qd, 3)).map(|(q, qd)| energy(&arm, &mut data, q, qd)).collect();
+    sim.controller.period = 1.0 / rate;
+    sim
+}
+
+/// `max_t |E(t) - E(0)|` over a run's samples, relative to the energy's scale
+/// `max(|E(0)|, max_t T(t))` (12.9 J for `free_swing`).
+fn energy_drift(arm: &Model, run: &Trajectory) -> f64 {
+    let mut data = Data::new(arm);
+    let e: Vec<f64> = rows(&run.q, 3).zip(rows(&run.qd, 3)).map(|(q, qd)| energy(arm, &mut data, q, qd)).collect();
     let kinetic_max = rows(&run.q, 3)
         .zip(rows(&run.qd, 3))
         .map(|(q, qd)| {
-            crba_unchecked(&arm, &mut data, q);
+            crba_unchecked(arm, &mut data, q);
             let v = nalgebra::DVector::from_column_slice(qd);
             0.5 * (v.transpose() * &data.m * &v)[(0, 0)]
         })
         .fold(0.0, f64::max);
     let scale = e[0].abs().max(kinetic_max);
-    let drift = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max) / scale;
-    assert!(drift < 1e-6, "relative energy drift {drift}");
+    e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max) / scale
 }
 
 #[test]
+fn rk4_keeps_energy_in_vacuum() {
+    let arm = lin2010().with_fluid(None);
+    let run = simulate(&arm, &free_swing(1000.0, 1e-3), None).unwrap();
+    assert!(run.tau.iter().all(|t| *t == 0.0));
+    // measured 3.9e-11
+    let drift = energy_drift(&arm, &run);
+    assert!(drift < 1e-6, "relative energy drift {drift}");
+}
+
+/// Dormand–Prince controls the local error of each step, not the energy nor the global error:
+/// what "within its tolerance" can mean is *tolerance proportionality*, the drift a small,
+/// steady multiple of rtol. Measured (atol = rtol, 10 s, steps ending on 10 Hz ticks, the
+/// 1 ms samples from the dense output; q error: the largest against `q_ref`, RK4 at 0.25 ms,
+/// itself about 1.5e-11 off, 1/256 of its 3.7e-9 gap to RK4 at 1 ms):
+///
+/// | rtol | steps (rejected) | energy drift | / rtol | q error | / rtol |
+/// | --- | --- | --- | --- | --- | --- |
+/// | 1e-6 | 282 (37) | 1.03e-5 | 10.3 | 2.2e-4 | 222 |
+/// | 1e-8 | 633 (21) | 5.6e-8 | 5.6 | 1.4e-6 | 140 |
+/// | 1e-10 | 1515 (0) | 9.2e-10 | 9.2 | 1.3e-8 | 128 |
+///
+/// The drift at the step ends grows about linearly in time (0.3 rtol per second here); the
+/// dense output adds an error of a few rtol between them that does not accumulate. The bounds
+/// are about 3 times the largest measured ratios; tightening rtol 100 times must cut the drift
+/// at least 10 times (measured 185 and 60), which fixed steps or a controller deaf to the
+/// tolerance fail.
+#[test]
 fn dopri5_keeps_energy_within_its_tolerance_and_matches_rk4() {
     let arm = lin2010().with_fluid(None);
-    let mut sim = Simulation::new(seed_reference(), pd(ModelChoice::None, 0.0, 0.0), 3, 10.0, 1e-3);
-    sim.initial = Some((vec![0.3, 0.9, -0.4], vec![1.0, -0.5, 2.0]));
-    sim.record_terms = false;
+    let fine = free_swing(10.0, 2.5e-4);
+    let reference = simulate(&arm, &fine, None).unwrap();
+    let q_ref: Vec<f64> = rows(&reference.q, 3).step_by(4).flatten().copied().collect();
     // a slow controller (10 Hz) lets the steps grow across the 1 ms samples (dense output)
-    sim.controller.period = 0.1;
+    let mut sim = free_swing(10.0, 1e-3);
     let rk = simulate(&arm, &sim, None).unwrap();
-    let tol = 1e-9;
-    sim.integrator = Integrator::Dopri5 { rtol: tol, atol: tol };
+    assert_eq!(q_ref.len(), rk.q.len());
+    let mut drifts = vec![];
+    for rtol in [1e-6, 1e-8, 1e-10] {
+        sim.integrator = Integrator::Dopri5 { rtol, atol: rtol };
+        let dp = simulate(&arm, &sim, None).unwrap();
+        assert_eq!(dp.t.len(), rk.t.len());
+        assert!(dp.steps < rk.steps, "adaptive steps {} should be fewer than RK4's {}", dp.steps, rk.steps);
+        let drift = energy_drift(&arm, &dp);
+        assert!(drift < 30.0 * rtol, "rtol {rtol:e}: relative energy drift {drift:e} ({} steps)", dp.steps);
+        let gap = dp.q.iter().zip(&q_ref).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(gap < 600.0 * rtol, "rtol {rtol:e}: Dormand–Prince vs the reference: {gap:e}");
+        drifts.push((drift, dp.steps));
+    }
+    for w in drifts.windows(2) {
+        assert!(w[0].0 > 10.0 * w[1].0, "drift {:e} -> {:e} for rtol 100 times tighter", w[0].0, w[1].0);
+    }
+    // rtol alone holds it (atol far below rtol |y|), in about as many steps (measured 705 vs
+    // 633, drift 3.4e-8): a controller that ignored rtol would need thousands
+    sim.integrator = Integrator::Dopri5 { rtol: 1e-8, atol: 1e-14 };
     let dp = simulate(&arm, &sim, None).unwrap();
-    assert_eq!(dp.t.len(), rk.t.len());
-    assert!(dp.steps < rk.steps, "adaptive steps {} should be fewer than RK4's {}", dp.steps, rk.steps);
-    let mut data = Data::new(&arm);
-    let e: Vec<f64> = rows(&dp.q, 3).zip(rows(&dp.qd, 3)).map(|(q, qd)| energy(&arm, &mut data, q, qd)).collect();
-    let drift = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max) / e[0].abs().max(1.0);
-    // local error ≤ tol per step, over ~steps steps
-    assert!(drift < tol * dp.steps as f64, "relative energy drift {drift} over {} steps", dp.steps);
-    let gap = dp.q.iter().zip(&rk.q).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    assert!(gap < 1e-5, "Dormand–Prince vs RK4: {gap}");
+    let drift = energy_drift(&arm, &dp);
+    assert!(drift < 30.0 * 1e-8, "atol 1e-14: relative energy drift {drift:e}");
+    assert!(dp.steps < 2 * drifts[1].1, "atol 1e-14: {} steps vs {}", dp.steps, drifts[1].1);
 }
 
 #[test]
