@@ -8,7 +8,7 @@
 
 use super::check_len;
 use crate::error::{Error, Result};
-use crate::hydro::drag::{bodies_drag, cylinder_drag_t};
+use crate::hydro::drag::{bodies_drag, bodies_drag_lanes, cylinder_drag_t};
 use crate::lanes::spatial::{mul6_c, mul6_lin_c, mul_rigid_c, S6, V3};
 use crate::lanes::Real;
 use crate::model::{Data, Joint, Model, Xf};
@@ -187,9 +187,9 @@ impl<T: Real> RneaWork<T> {
 /// The recursion, over any [`Real`] (one state, or a state per lane): the torques `tau` of
 /// the parts selected by `terms`, with `fext(i)` the external wrench on body `i`.
 ///
-/// The drag of one state is computed after the forward pass, every cylinder of the arm side
-/// by side in SIMD lanes ([`bodies_drag`]); a batch, whose lanes are states, takes each
-/// body's drag as it goes.
+/// The drag is computed after the forward pass: for one state, every cylinder of the arm side
+/// by side in SIMD lanes ([`bodies_drag`]); for a batch, whose lanes are states, the
+/// cylinders two at a time ([`bodies_drag_lanes`]).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn rnea_t<T: Real, R: Record<T>>(
@@ -204,7 +204,7 @@ pub(crate) fn rnea_t<T: Real, R: Record<T>>(
     rec: &mut R,
 ) {
     let n = model.nv();
-    let drag_after = T::LANES == 1 && terms.drag && model.fluid.is_some();
+    let drag_after = terms.drag && model.fluid.is_some();
     let body_terms = Terms { drag: terms.drag && !drag_after, ..terms };
     let mut v = S6::zero();
     let mut a = S6::zero();
@@ -249,7 +249,11 @@ pub(crate) fn rnea_t<T: Real, R: Record<T>>(
     }
     if drag_after {
         // f_i -= f_drag,i(v_r,i)
-        bodies_drag(model, &work.vr, &mut work.drag);
+        if T::LANES == 1 {
+            bodies_drag(model, &work.vr, &mut work.drag);
+        } else {
+            bodies_drag_lanes(model, &work.vr, &mut work.drag);
+        }
         for (f, d) in work.f.iter_mut().zip(&work.drag) {
             *f -= *d;
         }

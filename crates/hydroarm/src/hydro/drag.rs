@@ -23,7 +23,7 @@ use std::sync::OnceLock;
 
 use super::{dnv_cd_infinite, dnv_length_factor, Cylinder, DragCoefficient};
 use crate::lanes::spatial::{fma, S6, V3};
-use crate::lanes::{F64x4, Real};
+use crate::lanes::{F64x4, Pair, Real};
 use crate::spatial::{Vec3, Vec6};
 
 /// `(ρ_min, n)`: `n` Gauss–Legendre nodes integrate to 1e-17 (`(64/15) ρ⁻²ⁿ/(ρ²-1)`) when the
@@ -279,6 +279,8 @@ pub(crate) struct DragPack {
     /// Groups of up to four cylinders: each lane's body, the number of lanes in use and
     /// their geometry (unused lanes repeat the last cylinder).
     groups: Vec<([usize; 4], usize, CylLanes<PackLanes>, bool)>,
+    /// `(body, cylinder)` of the cylinders of fixed `Cd`.
+    fixed: Vec<(usize, usize)>,
     /// `(body, cylinder)` of the cylinders whose `Cd` follows the Reynolds number.
     single: Vec<(usize, usize)>,
 }
@@ -291,7 +293,7 @@ impl DragPack {
         for (i, link) in links.iter().enumerate() {
             for (k, cyl) in link.cylinders.iter().enumerate() {
                 match cyl.cd {
-                    DragCoefficient::Fixed(_) => fixed.push((i, cyl)),
+                    DragCoefficient::Fixed(_) => fixed.push((i, k, cyl)),
                     DragCoefficient::Dnv => single.push((i, k)),
                 }
             }
@@ -300,7 +302,7 @@ impl DragPack {
             .chunks(4)
             .map(|chunk| {
                 let lane = |k: usize| chunk[k.min(chunk.len() - 1)];
-                let one: [CylLanes<f64>; 4] = std::array::from_fn(|k| CylLanes::splat(lane(k).1, density));
+                let one: [CylLanes<f64>; 4] = std::array::from_fn(|k| CylLanes::splat(lane(k).2, density));
                 let v3 = |f: &dyn Fn(&CylLanes<f64>) -> V3<f64>| {
                     V3(std::array::from_fn(|c| PackLanes::from_fn(|k| f(&one[k]).0[c])))
                 };
@@ -312,11 +314,11 @@ impl DragPack {
                     kd: PackLanes::from_fn(|k| one[k].kd),
                     kf: PackLanes::from_fn(|k| one[k].kf),
                 };
-                let axial = chunk.iter().any(|(_, c)| c.cf != 0.0);
+                let axial = chunk.iter().any(|(_, _, c)| c.cf != 0.0);
                 (std::array::from_fn(|k| lane(k).0), chunk.len(), geom, axial)
             })
             .collect();
-        DragPack { groups, single }
+        DragPack { groups, fixed: fixed.iter().map(|&(i, k, _)| (i, k)).collect(), single }
     }
 }
 
@@ -342,6 +344,41 @@ fn pack_runs() -> bool {
     }
     #[cfg(not(target_arch = "x86_64"))]
     false
+}
+
+/// `out[i] = ` the drag wrench on body `i` of a batch whose lanes are states
+/// (`T::LANES > 1`), given each body's velocity relative to the fluid `vr[i]`: the cylinders
+/// two at a time, as a [`Pair`] of lane vectors, so that the two chains of square roots and
+/// divisions overlap.
+#[inline(always)]
+pub(crate) fn bodies_drag_lanes<T: Real>(model: &crate::model::Model, vr: &[S6<T>], out: &mut [S6<T>]) {
+    let Some(fluid) = &model.fluid else { return };
+    let (rho, nu) = (fluid.density, fluid.kinematic_viscosity);
+    for o in out.iter_mut() {
+        *o = S6::zero();
+    }
+    let pack = &model.drag_pack;
+    let mut pairs = pack.fixed.chunks_exact(2);
+    for two in &mut pairs {
+        let ((i, ci), (j, cj)) = (two[0], two[1]);
+        let (ca, cb) = (&model.links[i].cylinders[ci], &model.links[j].cylinders[cj]);
+        let (ga, gb) = (CylLanes::<T>::splat(ca, rho), CylLanes::<T>::splat(cb, rho));
+        let g = CylLanes {
+            from: V3::pair(&ga.from, &gb.from),
+            e: V3::pair(&ga.e, &gb.e),
+            l: Pair(ga.l, gb.l),
+            inv_l: Pair(ga.inv_l, gb.inv_l),
+            kd: Pair(ga.kd, gb.kd),
+            kf: Pair(ga.kf, gb.kf),
+        };
+        let (ua, a, b) = normal_velocity(&g, &S6::pair(&vr[i], &vr[j]));
+        let (da, db) = drag_wrench(&g, ua, &a, &b, g.kd, ca.cf != 0.0 || cb.cf != 0.0).unpair();
+        out[i] += da;
+        out[j] += db;
+    }
+    for &(i, k) in pairs.remainder().iter().chain(&pack.single) {
+        out[i] += cylinder_drag_t(&model.links[i].cylinders[k], &vr[i], rho, nu);
+    }
 }
 
 /// `out[i] = ` the drag wrench on body `i` of one state (`T::LANES == 1`), given each body's

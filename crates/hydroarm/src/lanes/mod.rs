@@ -360,3 +360,125 @@ macro_rules! lanes_type {
 lanes_type!(F64x2, 2, 16, false);
 lanes_type!(F64x4, 4, 32, true);
 lanes_type!(F64x8, 8, 64, true);
+
+/// Two lane vectors side by side, operated on together: `2 × T::LANES` lanes. A kernel run on
+/// a pair (two cylinders' drag, say) issues each operation for both halves back to back, so
+/// that two independent chains of slow operations (square roots, divisions) overlap.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pair<T>(pub T, pub T);
+
+macro_rules! pair_op {
+    ($tr:ident, $f:ident, $tra:ident, $fa:ident, $op:tt) => {
+        impl<T: Real> std::ops::$tr for Pair<T> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, b: Self) -> Self {
+                Pair(self.0 $op b.0, self.1 $op b.1)
+            }
+        }
+        impl<T: Real> std::ops::$tra for Pair<T> {
+            #[inline(always)]
+            fn $fa(&mut self, b: Self) {
+                *self = *self $op b;
+            }
+        }
+    };
+}
+pair_op!(Add, add, AddAssign, add_assign, +);
+pair_op!(Sub, sub, SubAssign, sub_assign, -);
+pair_op!(Mul, mul, MulAssign, mul_assign, *);
+
+impl<T: Real> Div for Pair<T> {
+    type Output = Self;
+    #[inline(always)]
+    fn div(self, b: Self) -> Self {
+        Pair(self.0 / b.0, self.1 / b.1)
+    }
+}
+
+impl<T: Real> Neg for Pair<T> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        Pair(-self.0, -self.1)
+    }
+}
+
+impl<T: Real> Real for Pair<T> {
+    type Mask = (T::Mask, T::Mask);
+    const LANES: usize = 2 * T::LANES;
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        Pair(T::splat(x), T::splat(x))
+    }
+    #[inline(always)]
+    fn lane(self, k: usize) -> f64 {
+        if k < T::LANES {
+            self.0.lane(k)
+        } else {
+            self.1.lane(k - T::LANES)
+        }
+    }
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
+        let a = T::from_fn(&mut f);
+        Pair(a, T::from_fn(|k| f(k + T::LANES)))
+    }
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        Pair(self.0.mul_add(b.0, c.0), self.1.mul_add(b.1, c.1))
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        Pair(self.0.sqrt(), self.1.sqrt())
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        Pair(self.0.abs(), self.1.abs())
+    }
+    #[inline(always)]
+    fn max(self, b: Self) -> Self {
+        Pair(self.0.max(b.0), self.1.max(b.1))
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        let ((s0, c0), (s1, c1)) = (self.0.sin_cos(), self.1.sin_cos());
+        (Pair(s0, s1), Pair(c0, c1))
+    }
+    #[inline(always)]
+    fn ln(self) -> Self {
+        Pair(self.0.ln(), self.1.ln())
+    }
+    #[inline(always)]
+    fn ge(self, b: Self) -> Self::Mask {
+        (self.0.ge(b.0), self.1.ge(b.1))
+    }
+    #[inline(always)]
+    fn le(self, b: Self) -> Self::Mask {
+        (self.0.le(b.0), self.1.le(b.1))
+    }
+    #[inline(always)]
+    fn and(a: Self::Mask, b: Self::Mask) -> Self::Mask {
+        (T::and(a.0, b.0), T::and(a.1, b.1))
+    }
+    #[inline(always)]
+    fn or(a: Self::Mask, b: Self::Mask) -> Self::Mask {
+        (T::or(a.0, b.0), T::or(a.1, b.1))
+    }
+    #[inline(always)]
+    fn not(a: Self::Mask) -> Self::Mask {
+        (T::not(a.0), T::not(a.1))
+    }
+    #[inline(always)]
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self {
+        Pair(T::select(m.0, a.0, b.0), T::select(m.1, a.1, b.1))
+    }
+    #[inline(always)]
+    fn any(m: Self::Mask) -> bool {
+        T::any(m.0) || T::any(m.1)
+    }
+    #[inline(always)]
+    fn all(m: Self::Mask) -> bool {
+        T::all(m.0) && T::all(m.1)
+    }
+}

@@ -5,7 +5,7 @@
 //! frame in its parent. Constants of the model enter the products as `f64` and are splatted
 //! across the lanes.
 
-use super::Real;
+use super::{Pair, Real};
 
 /// `[e(0), e(1), e(2)]` with `$j` the index: an array built in place (`[0, 1, 2].map(f)` is
 /// a call that is not always inlined, and one left out of line loses the caller's target
@@ -28,7 +28,7 @@ macro_rules! each3 {
         ]
     };
 }
-pub(crate) use each3;
+
 use crate::spatial::{Mat3, Mat6, Pose as PoseF, RigidInertia, Vec3, Vec6};
 
 /// A 3-vector.
@@ -608,5 +608,33 @@ impl<T: Real> Sym6<T> {
             }
         }
         m
+    }
+}
+
+impl<T: Real> V3<T> {
+    /// Two vectors side by side.
+    #[inline(always)]
+    pub fn pair(a: &V3<T>, b: &V3<T>) -> V3<Pair<T>> {
+        V3([Pair(a.0[0], b.0[0]), Pair(a.0[1], b.0[1]), Pair(a.0[2], b.0[2])])
+    }
+}
+
+impl<T: Real> S6<T> {
+    /// Two spatial vectors side by side.
+    #[inline(always)]
+    pub fn pair(a: &S6<T>, b: &S6<T>) -> S6<Pair<T>> {
+        S6 { w: V3::pair(&a.w, &b.w), v: V3::pair(&a.v, &b.v) }
+    }
+}
+
+impl<T: Real> S6<Pair<T>> {
+    /// The two halves.
+    #[inline(always)]
+    pub fn unpair(&self) -> (S6<T>, S6<T>) {
+        let (w, v) = (&self.w.0, &self.v.0);
+        (
+            S6 { w: V3([w[0].0, w[1].0, w[2].0]), v: V3([v[0].0, v[1].0, v[2].0]) },
+            S6 { w: V3([w[0].1, w[1].1, w[2].1]), v: V3([v[0].1, v[1].1, v[2].1]) },
+        )
     }
 }
