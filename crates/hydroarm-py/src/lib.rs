@@ -150,7 +150,7 @@ impl Arm {
     fn rnea_lanes<'py>(
         &self,
         py: Python<'py>,
-        args: [&Bound<'py, PyAny>; 3],
+        args: &[&Bound<'py, PyAny>],
         terms: hydroarm::Terms,
     ) -> PyResult<Option<Bound<'py, PyAny>>> {
         let n = self.model.nv();
@@ -166,20 +166,41 @@ impl Arm {
         if arrays.iter().any(|a| a.shape()[0] != rows) {
             return Ok(None);
         }
+        let slices: Vec<&[f64]> = arrays.iter().map(|a| a.as_slice().expect("checked C-contiguous")).collect();
+        self.lanes_out(py, rows, &slices, terms).map(Some)
+    }
+
+    /// RNEA of `terms` over `rows` states, `args` the `(rows, n)` row-major `q` and, if
+    /// given, `q̇` and `q̈` (zero otherwise), into a new `(rows, n)` array.
+    fn lanes_out<'py>(
+        &self,
+        py: Python<'py>,
+        rows: usize,
+        args: &[&[f64]],
+        terms: hydroarm::Terms,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.model.nv();
+        let zeros = if args.len() < 3 { vec![0.0; rows * n] } else { vec![] };
+        let part = |k: usize| args.get(k).copied().unwrap_or(&zeros);
+        let (q, qd, qdd) = (part(0), part(1), part(2));
         // SAFETY: `new` leaves the values uninitialised; `rnea_batch` writes every one of them
         // before the array is returned, and on an error the array is dropped unseen.
         let out = unsafe { PyArray2::<f64>::new(py, [rows, n], false) };
         {
             let mut out_rw = out.readwrite();
             let out_slice = out_rw.as_slice_mut().map_err(|e| PyValueError::new_err(e.to_string()))?;
-            let [q, qd, qdd] = [0, 1, 2].map(|k| arrays[k].as_slice().expect("checked C-contiguous"));
             let model = &*self.model;
             // numpy's own loops read arrays without the GIL too: another thread that writes
             // them meanwhile gets no guarantee about the result
             py.allow_threads(|| rnea_batch(model, q, qd, qdd, terms, out_slice, None)).map_err(to_py)?;
         }
-        Ok(Some(out.into_any()))
+        Ok(out.into_any())
     }
+}
+
+/// The row-major data of converted arguments, as slices.
+fn slices(rows: &Rows) -> Vec<&[f64]> {
+    rows.arrays.iter().map(|a| a.as_slice()).collect()
 }
 
 fn pose_matrix(p: &Pose) -> [[f64; 4]; 4] {
@@ -384,12 +405,15 @@ impl Arm {
     ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
         if fext.is_none_or(|f| f.is_none()) {
-            if let Some(out) = self.rnea_lanes(py, [q, qd, qdd], hydroarm::Terms::ALL)? {
+            if let Some(out) = self.rnea_lanes(py, &[q, qd, qdd], hydroarm::Terms::ALL)? {
                 return Ok(out);
             }
         }
         let mut rows = state_args(py, &[("q", q), ("qd", qd), ("qdd", qdd)], n)?;
         args::add_fext(py, &mut rows, fext, n)?;
+        if rows.batched && rows.arrays.len() == 3 {
+            return self.lanes_out(py, rows.count, &slices(&rows), hydroarm::Terms::ALL);
+        }
         let out = self.eval(py, &rows, n, |data, x, out| {
             let fr = fext_rows(x);
             let tau = hydroarm::rnea(&self.model, data, x[0], x[1], x[2], fr.as_deref(), hydroarm::Terms::ALL)?;
@@ -441,7 +465,13 @@ impl Arm {
     /// `G(q)`: torques holding the arm still against weight and buoyancy (payload included).
     fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
+        if let Some(out) = self.rnea_lanes(py, &[q], hydroarm::algo::rnea::GRAVITY)? {
+            return Ok(out);
+        }
         let rows = state_args(py, &[("q", q)], n)?;
+        if rows.batched {
+            return self.lanes_out(py, rows.count, &slices(&rows), hydroarm::algo::rnea::GRAVITY);
+        }
         let out = self.eval(py, &rows, n, |data, x, out| {
             out.copy_from_slice(hydroarm::gravity(&self.model, data, x[0])?);
             Ok(())
@@ -452,7 +482,13 @@ impl Arm {
     /// `H(q, q̇)`: Coriolis and centrifugal torques, rigid and added mass; no weight, no drag.
     fn bias<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
+        if let Some(out) = self.rnea_lanes(py, &[q, qd], hydroarm::algo::rnea::BIAS)? {
+            return Ok(out);
+        }
         let rows = state_args(py, &[("q", q), ("qd", qd)], n)?;
+        if rows.batched {
+            return self.lanes_out(py, rows.count, &slices(&rows), hydroarm::algo::rnea::BIAS);
+        }
         let out = self.eval(py, &rows, n, |data, x, out| {
             out.copy_from_slice(hydroarm::bias(&self.model, data, x[0], x[1])?);
             Ok(())
@@ -463,7 +499,13 @@ impl Arm {
     /// `T(q, q̇)`: torques overcoming strip-theory drag (zero in vacuum).
     fn drag<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
+        if let Some(out) = self.rnea_lanes(py, &[q, qd], hydroarm::algo::rnea::DRAG)? {
+            return Ok(out);
+        }
         let rows = state_args(py, &[("q", q), ("qd", qd)], n)?;
+        if rows.batched {
+            return self.lanes_out(py, rows.count, &slices(&rows), hydroarm::algo::rnea::DRAG);
+        }
         let out = self.eval(py, &rows, n, |data, x, out| {
             out.copy_from_slice(hydroarm::drag(&self.model, data, x[0], x[1])?);
             Ok(())

@@ -32,6 +32,13 @@ impl Terms {
     pub const ALL: Terms = Terms { inertia: true, velocity: true, gravity: true, drag: true };
 }
 
+/// The terms of [`gravity`]: `G(q)`, taken at `q̇ = q̈ = 0`.
+pub const GRAVITY: Terms = Terms { inertia: false, velocity: false, gravity: true, drag: false };
+/// The terms of [`bias`]: `H(q, q̇)`, taken at `q̈ = 0`.
+pub const BIAS: Terms = Terms { inertia: true, velocity: true, gravity: false, drag: false };
+/// The terms of [`drag`]: `T(q, q̇)`, taken at `q̈ = 0`.
+pub const DRAG: Terms = Terms { inertia: false, velocity: false, gravity: false, drag: true };
+
 /// Everything acting on body `i` but its inertia times acceleration, as the force the body
 /// needs: `p_i = v ×* (I_rb v) + M_A (v ×m c) + v_r ×* (M_A v_r) - w_i - f_drag(v_r) - f_ext`,
 /// with `c = [0; u_c]` the current and `v_r = v - c` the velocity relative to the fluid.
@@ -345,20 +352,20 @@ pub fn inverse_dynamics<'d>(model: &Model, data: &'d mut Data, q: &[f64], qd: &[
 /// `G(q)`: the torques that hold the arm still against weight and buoyancy (payload included).
 pub fn gravity<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
     let z = vec![0.0; model.nv()];
-    rnea(model, data, q, &z, &z, None, Terms { inertia: false, velocity: false, gravity: true, drag: false })
+    rnea(model, data, q, &z, &z, None, GRAVITY)
 }
 
 /// `H(q, q̇)`: Coriolis and centrifugal torques, rigid and added mass (with a current, the
 /// added-mass terms in the relative velocity, which remain at `q̇ = 0`). No weight, no drag.
 pub fn bias<'d>(model: &Model, data: &'d mut Data, q: &[f64], qd: &[f64]) -> Result<&'d [f64]> {
     let z = vec![0.0; model.nv()];
-    rnea(model, data, q, qd, &z, None, Terms { inertia: true, velocity: true, gravity: false, drag: false })
+    rnea(model, data, q, qd, &z, None, BIAS)
 }
 
 /// `T(q, q̇)`: the torques that overcome strip-theory drag (zero in vacuum).
 pub fn drag<'d>(model: &Model, data: &'d mut Data, q: &[f64], qd: &[f64]) -> Result<&'d [f64]> {
     let z = vec![0.0; model.nv()];
-    rnea(model, data, q, qd, &z, None, Terms { inertia: false, velocity: false, gravity: false, drag: true })
+    rnea(model, data, q, qd, &z, None, DRAG)
 }
 
 /// The wrench the arm applies to the vehicle it is mounted on, base frame, about the base
