@@ -71,29 +71,31 @@ from arms import ArmSpec, pinocchio_model, random_arm  # noqa: E402
 
 
 def rnea_flops(n: int) -> int:
-    """Floating-point operations (adds and multiplies) of one dry RNEA state of an arm of ``n``
-    revolute joints in modified D-H rows, counted from the code (``rnea_unchecked`` with
-    ``Terms::ALL``, no fluid; joints about their own z with a translation after the motion,
-    as every such row is; the engine at commit 6546c1e). A 3x3 matrix-vector product is 15,
-    a cross product 9, a motion or force transform 42, a product with the compact rigid
-    inertia 42. The ``sin_cos`` of each joint is not counted.
+    """Floating-point operations (adds and multiplies; a fused multiply-add counts two) of one
+    dry RNEA state of an arm of ``n`` revolute joints in modified D-H rows, counted from the
+    code (``rnea_t`` with ``Terms::ALL``, no fluid, the joints as elementary steps
+    ``Rx(α) Tx(a) Rz(θ + q) Tz(d)``; the engine at commit 03278ee). A turn of a 3-vector about
+    x or z is 6 flops, a step of a spatial vector 12 (turn) or 4 (shift); a product with the
+    compact rigid inertia 42; a force cross product added to a sum 36. The ``sin_cos`` of
+    each joint is not counted.
 
-    ===================================================  =====
-    block, per joint                                     flops
-    ===================================================  =====
-    ``placement``: ``q + offset``, ``pre.r · Rz``, ``R p``  1 + 18 + 18
-    ``v = X v + S q̇``                                    42 + 6
-    ``a = X a + S q̈ + v ×m S q̇``                        42 + 6 + 4 + 6
-    ``g = Rᵀ g``                                          15
-    ``bias_force``: ``v ×* (I v)``, weight wrench         42 + 30 + 6, 12 + 6
-    ``f += I a``                                         42 + 6
-    backward: ``τ = f_z``, ``f_parent += Xᵀ f``           0 + 42 + 6 (no add at the base)
-    ===================================================  =====
+    ==================================================  =====
+    block, per joint                                    flops
+    ==================================================  =====
+    ``q + offset``                                      1
+    ``v = X v + S q̇`` (steps, then the add)             32 + 6
+    ``a = X a + S q̈ + v ×m S q̇``                       32 + 6 + 4 + 6
+    ``g = Rᵀ g``                                         12
+    ``I a``, then ``+ v ×* (I v)``                       42, 42 + 36
+    weight ``[g × h; -m g]`` added                       12 + 6
+    backward: ``τ = f_z``, ``f_parent += Xᵀ f``          0 + 32 + 6
+    ==================================================  =====
 
-    Total ``350 n - 6``.
+    Body 0 takes ``v_0 = S q̇`` and ``a_0 = S q̈`` as they are (38 + 48 flops fewer) and has no
+    parent to add to (6): total ``275 n - 92``.
     """
-    per_joint = (1 + 18 + 18) + (42 + 6) + (42 + 6 + 4 + 6) + 15 + (42 + 30 + 6 + 12 + 6) + (42 + 6) + (42 + 6)
-    return per_joint * n - 6
+    per_joint = 1 + (32 + 6) + (32 + 6 + 4 + 6) + 12 + 42 + (42 + 36) + (12 + 6) + (32 + 6)
+    return per_joint * n - 92
 
 
 def race(contenders: dict, repeat: int) -> dict:

@@ -17,11 +17,11 @@ cu^2)``:
     J_2 = [u R^3 / (4c)]_0^1 - (5b / (4c)) J_1 - (a / (4c)) J_0
 
 (``delta = 0``: the asinh term vanishes; ``c = 0``: ``J_k = sqrt(a) / (k + 1)``). Numbers are
-computed by the engine's method (:func:`strip_moments`, ``hydro/drag.rs``): the closed form
-where the branch points ``u0 +- i h`` of the integrand lie near [0, 1] (Bernstein-ellipse
-parameter below 3.31), Gauss–Legendre where they are far (there the closed form cancels and
-16 nodes are exact to rounding; the engine takes fewer nodes further out, to the same
-accuracy).
+computed the engine's way (:func:`strip_moments`, ``hydro/drag.rs``): the closed form where the
+branch points ``u0 +- i h`` of the integrand lie near [0, 1], Gauss–Legendre where they are far
+and the closed form cancels. This module switches at Bernstein-ellipse parameter 3.31 with 16
+nodes; the engine at 57.95 with 4 (its closed form stays within 1.2e-12 up to there). Both
+are exact to rounding on either side of their switch.
 """
 
 from __future__ import annotations

@@ -31,8 +31,26 @@ pub enum Width {
 }
 
 impl Width {
-    /// The widest this CPU runs: 8 lanes with AVX-512, 4 with AVX2 and FMA, else 2.
+    /// The width batches use: the widest this CPU runs (8 lanes with AVX-512, 4 with AVX2 and
+    /// FMA, else 2), or the one the environment variable `HYDROARM_LANES` (1, 2, 4 or 8)
+    /// names, if this CPU runs it (to compare widths on one machine).
     pub fn best() -> Width {
+        static BEST: std::sync::OnceLock<Width> = std::sync::OnceLock::new();
+        *BEST.get_or_init(|| {
+            let widest = Width::widest();
+            let asked = std::env::var("HYDROARM_LANES").ok().and_then(|v| match v.trim() {
+                "1" => Some(Width::W1),
+                "2" => Some(Width::W2),
+                "4" => Some(Width::W4),
+                "8" => Some(Width::W8),
+                _ => None,
+            });
+            asked.filter(|w| w.lanes() <= widest.lanes()).unwrap_or(widest)
+        })
+    }
+
+    /// The widest this CPU runs.
+    pub fn widest() -> Width {
         #[cfg(target_arch = "x86_64")]
         {
             if std::is_x86_feature_detected!("avx512f") {
@@ -47,7 +65,7 @@ impl Width {
 
     /// Every width this CPU runs, narrowest first.
     pub fn supported() -> Vec<Width> {
-        let best = Width::best();
+        let best = Width::widest();
         [Width::W1, Width::W2, Width::W4, Width::W8].into_iter().filter(|w| w.lanes() <= best.lanes()).collect()
     }
 
@@ -71,8 +89,7 @@ fn check_batch(model: &Model, inputs: &[(&str, &[f64])], out: &[f64]) -> Result<
         if x.len() != rows * n {
             return Err(Error::shape(*name, format!("({rows}, {n})"), format!("{} values", x.len())));
         }
-        // x · 0 is NaN exactly where x is not finite: one pass without branches
-        if x.iter().map(|v| v * 0.0).sum::<f64>().is_nan() {
+        if !super::all_finite(x) {
             let at = x.iter().position(|v| !v.is_finite()).unwrap_or(0);
             let (k, j) = (at / n, at % n);
             return Err(Error::value(format!("{name}[{k}]"), format!("entry {j} is not finite ({})", x[at])));
@@ -154,21 +171,20 @@ pub fn rnea_batch(
 ) -> Result<()> {
     let rows = check_batch(model, &[("q", q), ("qd", qd), ("qdd", qdd)], out)?;
     let width = width.unwrap_or_else(Width::best);
-    if width.lanes() > Width::best().lanes() {
+    if width.lanes() > Width::widest().lanes() {
         return Err(Error::value("width", format!("this CPU does not run {} lanes", width.lanes())));
     }
     let n = model.nv();
     if rows == 0 {
         return Ok(());
     }
-    let block = BLOCK_ROWS.min(rows.div_ceil(rayon::current_num_threads()).max(1));
-    out.par_chunks_mut(n * block).enumerate().for_each(|(b, out)| {
+    let run = |b: usize, block: usize, out: &mut [f64]| {
         let span = b * block * n..b * block * n + out.len();
         let (q, qd, qdd) = (&q[span.clone()], &qd[span.clone()], &qdd[span]);
         match width {
             Width::W1 => rnea_block::<f64>(model, q, qd, qdd, terms, out),
             Width::W2 => rnea_block::<F64x2>(model, q, qd, qdd, terms, out),
-            // SAFETY: `width` is at most `Width::best()`, which checked the CPU features.
+            // SAFETY: `width` is at most `Width::widest()`, which checked the CPU features.
             #[cfg(target_arch = "x86_64")]
             Width::W4 => unsafe { rnea_block_w4(model, q, qd, qdd, terms, out) },
             #[cfg(target_arch = "x86_64")]
@@ -176,6 +192,17 @@ pub fn rnea_batch(
             #[cfg(not(target_arch = "x86_64"))]
             _ => unreachable!("only x86-64 has wider lanes"),
         }
-    });
+    };
+    let threads = rayon::current_num_threads();
+    if threads == 1 || rows <= BLOCK_ROWS {
+        // on the calling thread: handing the work to a pool thread that has been idle (and
+        // may wake on another core) costs more than it gives
+        for (b, out) in out.chunks_mut(n * BLOCK_ROWS).enumerate() {
+            run(b, BLOCK_ROWS, out);
+        }
+    } else {
+        let block = BLOCK_ROWS.min(rows.div_ceil(threads).max(1));
+        out.par_chunks_mut(n * block).enumerate().for_each(|(b, out)| run(b, block, out));
+    }
     Ok(())
 }

@@ -24,10 +24,18 @@ pub(crate) fn check_len(arg: &str, x: &[f64], n: usize) -> Result<()> {
     if x.len() != n {
         return Err(Error::shape(arg, format!("({n},)"), format!("({},)", x.len())));
     }
-    // x · 0 is NaN exactly where x is not finite: one pass without branches
-    if x.iter().map(|v| v * 0.0).sum::<f64>().is_nan() {
+    if !all_finite(x) {
         let k = x.iter().position(|v| !v.is_finite()).unwrap_or(0);
         return Err(Error::value(arg, format!("entry {k} is not finite ({})", x[k])));
     }
     Ok(())
+}
+
+/// Whether every value is finite: an OR of the exponent-is-all-ones test, one pass without
+/// branches that vectorises (a sum of `x · 0`, which is NaN for the same values, is a chain of
+/// dependent additions, about 4 cycles each).
+#[inline]
+pub(crate) fn all_finite(x: &[f64]) -> bool {
+    const EXP: u64 = 0x7ff0_0000_0000_0000;
+    x.iter().fold(0u64, |bad, v| bad | ((v.to_bits() & EXP == EXP) as u64)) == 0
 }

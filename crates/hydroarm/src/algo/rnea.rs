@@ -123,6 +123,11 @@ pub(crate) fn base_current(model: &Model) -> Option<Vec3> {
 /// What a caller of [`rnea_t`] keeps of each body besides the torques (the scalar path
 /// fills [`Data`]; a batch keeps nothing).
 pub(crate) trait Record<T: Real> {
+    /// Whether [`base`](Self::base) wants the base force (else it is not computed).
+    const BASE: bool;
+    /// Whether [`body`](Self::body) wants the true accelerations and gravity (else, in
+    /// vacuum, gravity may ride in the accelerations).
+    const KINEMATICS: bool;
     /// Body `i`'s placement, velocity, acceleration, gravity and current (forward pass).
     fn body(&mut self, i: usize, joint: &Joint, x: &Xf<T>, v: &S6<T>, a: &S6<T>, g: &V3<T>, u: Option<&V3<T>>);
     /// The force transmitted to body `i` through joint `i` (backward pass).
@@ -135,6 +140,8 @@ pub(crate) trait Record<T: Real> {
 pub(crate) struct Nothing;
 
 impl<T: Real> Record<T> for Nothing {
+    const BASE: bool = false;
+    const KINEMATICS: bool = false;
     #[inline(always)]
     fn body(&mut self, _: usize, _: &Joint, _: &Xf<T>, _: &S6<T>, _: &S6<T>, _: &V3<T>, _: Option<&V3<T>>) {}
     #[inline(always)]
@@ -147,6 +154,8 @@ impl<T: Real> Record<T> for Nothing {
 struct Fill<'d>(&'d mut Data);
 
 impl Record<f64> for Fill<'_> {
+    const BASE: bool = true;
+    const KINEMATICS: bool = true;
     #[inline(always)]
     fn body(&mut self, i: usize, joint: &Joint, x: &Xf<f64>, v: &S6<f64>, a: &S6<f64>, g: &V3<f64>, u: Option<&V3<f64>>) {
         let d = &mut *self.0;
@@ -212,7 +221,11 @@ pub(crate) fn rnea_t<T: Real, R: Record<T>>(
 ) {
     let n = model.nv();
     let drag_after = terms.drag && model.fluid.is_some();
-    let body_terms = Terms { drag: terms.drag && !drag_after, ..terms };
+    // In vacuum the weight of every body is its rigid inertia times [0; g], so it can ride in
+    // the accelerations as Featherstone's fictitious base acceleration a_0 = [0; -g], where
+    // nobody records them. (Never in a fluid: the trick would accelerate the added mass.)
+    let gravity_in_a = !R::KINEMATICS && terms.gravity && terms.inertia && model.fluid.is_none();
+    let body_terms = Terms { drag: terms.drag && !drag_after, gravity: terms.gravity && !gravity_in_a, ..terms };
     let mut v = S6::zero();
     let mut a = S6::zero();
     let mut g = V3::splat(&model.gravity);
@@ -225,13 +238,19 @@ pub(crate) fn rnea_t<T: Real, R: Record<T>>(
         if i == 0 {
             v = joint.motion_t(qd[0]);
             a = joint.motion_t(qdd[0]);
+            if gravity_in_a {
+                // X_0 [0; -g] = [0; -R_0ᵀ g]
+                a.v -= joint.rot_to_child_t(&x, &g);
+            }
         } else {
             v = joint.to_child_t(&x, &v) + joint.motion_t(qd[i]);
             a = joint.to_child_t(&x, &a) + joint.motion_t(qdd[i]) + joint.cross_motion_t(&v, qd[i]);
         }
         // g_i = Rᵀ g_{i-1} ;  u_i = Rᵀ u_{i-1} (the uniform current, a pure translation field)
         // (no closures in this loop: one left out of line would lose the batch's target features)
-        g = joint.rot_to_child_t(&x, &g);
+        if !gravity_in_a {
+            g = joint.rot_to_child_t(&x, &g);
+        }
         if let Some(ui) = u {
             u = Some(joint.rot_to_child_t(&x, &ui));
         }
@@ -271,11 +290,10 @@ pub(crate) fn rnea_t<T: Real, R: Record<T>>(
         let f = work.f[i];
         tau[i] = joint.project_t(&f);
         rec.force(i, &f);
-        let f_parent = joint.to_parent_t(&work.x[i], &f);
         if i > 0 {
-            work.f[i - 1] += f_parent;
-        } else {
-            rec.base(&f_parent);
+            work.f[i - 1] += joint.to_parent_t(&work.x[i], &f);
+        } else if R::BASE {
+            rec.base(&joint.to_parent_t(&work.x[i], &f));
         }
     }
 }

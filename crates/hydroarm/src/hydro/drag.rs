@@ -11,13 +11,18 @@
 //! the integrand is analytic except at the branch points `s₀ ± i h`. When they lie near the
 //! cylinder (the normal velocity vanishes, or nearly, on or close to it), the closed-form
 //! antiderivatives are used; they are well conditioned there because every quantity in them
-//! is of the order of `L`. When the branch points are far, the closed forms suffer
-//! cancellation, and the integrand is so smooth that `n`-point Gauss–Legendre quadrature is
-//! exact to rounding: its error is bounded by `(64/15) M ρ⁻²ⁿ / (ρ² - 1)` where `ρ` is the
-//! Bernstein-ellipse parameter of the branch points (Trefethen, *Approximation Theory and
-//! Approximation Practice*, Thm 19.3). `n` is the smallest of 4, 6, 8, 12, 16 for which that
-//! bound is below 1e-17 (in units of `M`, the integrand's size on the ellipse); below
-//! `ρ = 3.31`, where 16 points would no longer do, the closed form is used.
+//! is of the order of `L`. Further out they lose about `(distance / L)³` ulps to
+//! cancellation, but the integrand is then so smooth that `n`-point Gauss–Legendre
+//! quadrature is exact to rounding: its error is bounded by `(64/15) M ρ⁻²ⁿ / (ρ² - 1)`
+//! where `ρ` is the Bernstein-ellipse parameter of the branch points (Trefethen,
+//! *Approximation Theory and Approximation Practice*, Thm 19.3). Four nodes bring that bound
+//! below 1e-17 (in units of `M`, the integrand's size on the ellipse) beyond `ρ = 57.95`;
+//! inside, the closed form is used, and there it stays within 1.2e-12 of a converged
+//! reference (the boundary sweep test). Two methods only, so that a SIMD lane group, which
+//! evaluates every method one of its lanes needs ([`Real::any`]), evaluates at most two.
+//!
+//! The same kernel runs on one state (`f64`), on a batch (a state per lane) and on the
+//! cylinders of one state side by side ([`DragPack`]: a cylinder per lane).
 
 use std::sync::OnceLock;
 
