@@ -19,6 +19,11 @@
 //!
 //! Conventions (`docs/notation.md`): SI units, spatial vectors `[angular; linear]` in body
 //! coordinates, gravity and current given in the base frame.
+//!
+//! The recursions (RNEA, ABA) and the drag kernel are written once over a scalar type,
+//! [`lanes::Real`]: one `f64`, or several states in SIMD lanes, which is how
+//! [`algo::lanes`] runs a batch (8 states per instruction with AVX-512, 4 with AVX2, picked
+//! at run time).
 #![warn(missing_docs)]
 
 pub mod algo;

@@ -131,6 +131,7 @@ pub(crate) fn aba_t<T: Real>(
         }
     }
     let mut a = S6::zero();
+    #[allow(clippy::needless_range_loop)]
     for i in 0..n {
         // a' = X_i a_{i-1} + c_i ;  q̈_i = (u_i - U_iᵀ a') / D_i ;  a_i = a' + S_i q̈_i
         let joint = &model.joints[i];

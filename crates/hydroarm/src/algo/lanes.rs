@@ -1,4 +1,4 @@
-//! Batches of states in SIMD lanes: the recursion ([`rnea_t`](super::rnea)) evaluated on
+//! Batches of states in SIMD lanes: the recursion (`rnea_t` in [`super::rnea`](mod@super::rnea)) evaluated on
 //! [`LANES`](Real::LANES) states at once.
 //!
 //! Rows are taken `W` at a time and transposed into lane vectors (structure of arrays); the

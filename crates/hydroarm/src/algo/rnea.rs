@@ -129,6 +129,7 @@ pub(crate) trait Record<T: Real> {
     /// vacuum, gravity may ride in the accelerations).
     const KINEMATICS: bool;
     /// Body `i`'s placement, velocity, acceleration, gravity and current (forward pass).
+    #[allow(clippy::too_many_arguments)]
     fn body(&mut self, i: usize, joint: &Joint, x: &Xf<T>, v: &S6<T>, a: &S6<T>, g: &V3<T>, u: Option<&V3<T>>);
     /// The force transmitted to body `i` through joint `i` (backward pass).
     fn force(&mut self, i: usize, f: &S6<T>);

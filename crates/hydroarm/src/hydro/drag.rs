@@ -22,7 +22,7 @@
 //! evaluates every method one of its lanes needs ([`Real::any`]), evaluates at most two.
 //!
 //! The same kernel runs on one state (`f64`), on a batch (a state per lane) and on the
-//! cylinders of one state side by side ([`DragPack`]: a cylinder per lane).
+//! cylinders of one state side by side (a cylinder per lane).
 
 use std::sync::OnceLock;
 
