@@ -87,6 +87,14 @@ def test_lists_and_integers_are_accepted(arm):
 def test_non_contiguous_arrays(arm, rng):
     q = rng.normal(size=(3, 8))[:, ::2].T  # (4, 3), strided
     np.testing.assert_array_equal(arm.gravity(q), arm.gravity(np.ascontiguousarray(q)))
+    # a batch takes the same path whatever its layout or dtype: read in place when it is
+    # C-contiguous float64, converted first otherwise
+    qd, qdd = q[::-1], np.asfortranarray(q)
+    want = arm.inverse_dynamics(*(np.ascontiguousarray(x) for x in (q, qd, qdd)))
+    np.testing.assert_array_equal(arm.inverse_dynamics(q, qd, qdd), want)
+    np.testing.assert_array_equal(arm.inverse_dynamics(q.tolist(), qd.tolist(), qdd.tolist()), want)
+    q32 = q.astype(np.float32)
+    np.testing.assert_array_equal(arm.bias(q32, qd), arm.bias(q32.astype(np.float64), np.ascontiguousarray(qd)))
 
 
 @pytest.mark.parametrize(
@@ -99,6 +107,8 @@ def test_non_contiguous_arrays(arm, rng):
         (lambda a: a.gravity(np.array([1j, 0, 0])), r"q: expected real numbers"),
         (lambda a: a.forward_dynamics(np.zeros(3), np.zeros(3), [0.0, np.inf, 0.0]), r"tau: entry 1 is not finite"),
         (lambda a: a.gravity(np.array([[0, 0, 0], [0, np.nan, 0]])), r"q\[1\]: entry 1 is not finite"),
+        (lambda a: a.inverse_dynamics(np.zeros((5, 3)), np.zeros((5, 3)), np.where(np.eye(5, 3) > 0, np.inf, 0.0)), r"qdd\[0\]: entry 0 is not finite"),
+        (lambda a: a.drag(np.zeros((9, 3)), np.full((9, 3), np.inf)), r"qd\[0\]: entry 0 is not finite"),
         (lambda a: a.inverse_dynamics(np.zeros(3), np.zeros(3), np.zeros(3), fext=np.zeros((3, 5))), r"fext: expected shape \(3, 6\)"),
         (lambda a: ha.Fluid(density=-1.0), r"density: must be positive"),
     ],
