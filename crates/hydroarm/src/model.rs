@@ -235,17 +235,6 @@ impl Joint {
         self.project_t(&S6::from(f))
     }
 
-    /// `I S` for a spatial inertia `I` (composite or articulated): a column of `I` for a
-    /// joint about or along `z`.
-    #[inline]
-    pub fn inertia_times_s(&self, i: &Mat6) -> Vec6 {
-        match self.subspace {
-            Subspace::RevoluteZ => i.column(2).into_owned(),
-            Subspace::PrismaticZ => i.column(5).into_owned(),
-            Subspace::General => crate::spatial::mul6(i, &self.s),
-        }
-    }
-
     /// Placement of the body frame in its parent at joint position `q`:
     /// `pre · J(q + offset) · post`.
     #[inline]
@@ -344,7 +333,8 @@ impl Joint {
         }
     }
 
-    /// [`inertia_times_s`](Self::inertia_times_s) over any [`Real`].
+    /// `I S` for a spatial inertia `I` (composite or articulated): a column of `I` for a
+    /// joint about or along `z`.
     #[inline(always)]
     pub(crate) fn inertia_times_s_t<T: Real>(&self, i: &Sym6<T>) -> S6<T> {
         match self.subspace {
@@ -715,6 +705,7 @@ pub struct Data {
     /// The recursions' own workspaces (rnea, aba).
     pub(crate) work: crate::algo::rnea::RneaWork<f64>,
     pub(crate) aba: crate::algo::aba::AbaWork<f64>,
+    pub(crate) crba: crate::algo::crba::CrbaWork<f64>,
 }
 
 impl Data {
@@ -741,6 +732,7 @@ impl Data {
             qdd: DVector::zeros(n),
             work: crate::algo::rnea::RneaWork::new(n),
             aba: crate::algo::aba::AbaWork::new(n),
+            crba: crate::algo::crba::CrbaWork::new(n),
         }
     }
 }

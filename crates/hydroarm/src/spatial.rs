@@ -249,30 +249,6 @@ impl Pose {
         x.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-rt * skew(&self.p)));
         x
     }
-    /// Express a child-frame spatial inertia in the parent frame: `Xᵀ I X`.
-    ///
-    /// With `I = [A B; Bᵀ C]` in 3×3 blocks: turn each block into parent axes
-    /// (`A' = R A Rᵀ`, …), then move the origin from the child's (at `p`) to the parent's:
-    /// `C_p = C'`, `B_p = B' + [p]× C'`, `A_p = A' - B'[p]× + [p]× B'ᵀ - [p]× C' [p]×`.
-    /// About a third of the work of `Xᵀ I X` with 6×6 matrices.
-    pub fn inertia_to_parent(&self, i: &Mat6) -> Mat6 {
-        let r = &self.r;
-        let turn = |m: Mat3| r * m * r.transpose();
-        let a = turn(i.fixed_view::<3, 3>(0, 0).into_owned());
-        let b = r * i.fixed_view::<3, 3>(0, 3) * r.transpose();
-        let c = turn(i.fixed_view::<3, 3>(3, 3).into_owned());
-        let px = skew(&self.p);
-        let pc = px * c;
-        let bp = b + pc;
-        let cross = px * b.transpose();
-        let ap = a + cross + cross.transpose() - pc * px;
-        let mut out = Mat6::zeros();
-        out.fixed_view_mut::<3, 3>(0, 0).copy_from(&ap);
-        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&bp);
-        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&bp.transpose());
-        out.fixed_view_mut::<3, 3>(3, 3).copy_from(&c);
-        out
-    }
 }
 
 #[cfg(test)]
@@ -303,7 +279,9 @@ mod tests {
         let i = m * m.transpose();
         let xm = x.motion_matrix();
         let want = xm.transpose() * i * xm;
-        assert!((x.inertia_to_parent(&i) - want).norm() < 1e-13 * want.norm());
+        // the recursions' blockwise congruence (`lanes::spatial::Sym6`)
+        let got = crate::lanes::spatial::Sym6::<f64>::splat(&i).to_parent(&crate::lanes::spatial::Pose::splat(&x)).lane(0);
+        assert!((got - want).norm() < 1e-13 * want.norm());
     }
 
     #[test]

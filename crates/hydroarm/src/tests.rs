@@ -533,3 +533,33 @@ fn lane_batches_check_their_inputs() {
     let e = rnea_batch(&arm, &z, &z[..11], &z, Terms::ALL, &mut out, None).unwrap_err().to_string();
     assert!(e.contains("qd"), "{e}");
 }
+
+#[test]
+fn dh_steps_equal_the_general_placement() {
+    // a D-H row's elementary steps (motion, force, gravity and inertia transforms) against the
+    // same joint's placement as a pose
+    use crate::lanes::spatial::{Sym6, S6, V3};
+    let mut rng = Lcg(77);
+    for k in 0..200 {
+        let (a, alpha, d, theta) = (rng.uniform(-0.4, 0.4), rng.uniform(-3.0, 3.0), rng.uniform(-0.3, 0.3), rng.next());
+        let joint = if k % 2 == 0 {
+            Joint::mdh("j", JointKind::Revolute, a, alpha, d, theta)
+        } else {
+            Joint::dh("j", JointKind::Revolute, a, alpha, d, theta)
+        };
+        let q = rng.uniform(-4.0, 4.0);
+        let x = joint.xf_t(q);
+        let pose = joint.pose_t(&x);
+        assert!((Pose::from(pose).to_matrix() - joint.placement(q).to_matrix()).norm() < 1e-14);
+        let m = S6::from(Vec6::from_fn(|_, _| rng.next()));
+        let close6 = |p: &S6<f64>, q: &S6<f64>| (Vec6::from(*p) - Vec6::from(*q)).norm() < 1e-13;
+        assert!(close6(&joint.to_child_t(&x, &m), &pose.motion_to_child(&m)));
+        assert!(close6(&joint.to_parent_t(&x, &m), &pose.force_to_parent(&m)));
+        let g = V3::from(rng.vec3(1.0));
+        assert!((Vec3::from(joint.rot_to_child_t(&x, &g)) - Vec3::from(pose.r.tr_mul(&g))).norm() < 1e-14);
+        let b = nalgebra::Matrix6::<f64>::from_fn(|_, _| rng.next());
+        let inertia = Sym6::<f64>::splat(&(b * b.transpose()));
+        let (steps, general) = (joint.inertia_to_parent_t(&x, &inertia).lane(0), inertia.to_parent(&pose).lane(0));
+        assert!((steps - general).norm() < 1e-12 * general.norm(), "{steps} vs {general}");
+    }
+}
