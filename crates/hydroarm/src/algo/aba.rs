@@ -5,7 +5,7 @@ use super::check_len;
 use super::rnea::{base_current, bias_force_t, check_fext, Terms};
 use crate::error::Result;
 use crate::hydro::drag::bodies_drag;
-use crate::lanes::spatial::{Sym6, S6, V3};
+use crate::lanes::spatial::{Sym6, M3, S6, V3};
 use crate::lanes::Real;
 use crate::model::{Data, Model, Xf};
 use crate::spatial::{join, Vec3, Vec6};
@@ -40,13 +40,14 @@ impl<T: Real> AbaWork<T> {
     pub(crate) fn new(n: usize) -> Self {
         let s6 = vec![S6::zero(); n];
         let zero3 = V3::zero();
+        let zero33 = M3([[T::zero(); 3]; 3]);
         AbaWork {
             x: vec![Xf::Rz(T::zero(), T::zero()); n],
             v: s6.clone(),
             g: vec![zero3; n],
             c: vec![zero3; n],
             cv: s6.clone(),
-            ia: vec![Sym6 { a: crate::lanes::spatial::M3([[T::zero(); 3]; 3]), b: crate::lanes::spatial::M3([[T::zero(); 3]; 3]), c: crate::lanes::spatial::M3([[T::zero(); 3]; 3]) }; n],
+            ia: vec![Sym6 { a: zero33, b: zero33, c: zero33 }; n],
             pa: s6.clone(),
             u: s6.clone(),
             d: vec![T::zero(); n],

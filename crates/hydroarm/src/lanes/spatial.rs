@@ -84,11 +84,6 @@ impl<T: Real> V3<T> {
     pub fn dot(&self, b: &Self) -> T {
         fma(self.0[0], b.0[0], fma(self.0[1], b.0[1], self.0[2] * b.0[2]))
     }
-    /// `self · c` with a constant `c`.
-    #[inline(always)]
-    pub fn dot_c(&self, c: &Vec3) -> T {
-        fma(self.0[0], T::splat(c[0]), fma(self.0[1], T::splat(c[1]), self.0[2].scale(c[2])))
-    }
     /// `|self|²`.
     #[inline(always)]
     pub fn norm2(&self) -> T {
@@ -114,11 +109,6 @@ impl<T: Real> V3<T> {
             fma(a[0], b[1], fma(-a[1], b[0], c[2])),
         ])
     }
-    /// `self × c` with a constant `c`.
-    #[inline(always)]
-    pub fn cross_c(&self, c: &Vec3) -> Self {
-        self.cross(&V3::splat(c))
-    }
     /// `s self`.
     #[inline(always)]
     pub fn scale(&self, s: T) -> Self {
@@ -128,11 +118,6 @@ impl<T: Real> V3<T> {
     #[inline(always)]
     pub fn scale_add(&self, s: T, b: &Self) -> Self {
         V3([fma(self.0[0], s, b.0[0]), fma(self.0[1], s, b.0[1]), fma(self.0[2], s, b.0[2])])
-    }
-    /// Lane `k` as an nalgebra vector.
-    #[inline(always)]
-    pub fn lane(&self, k: usize) -> Vec3 {
-        Vec3::new(self.0[0].lane(k), self.0[1].lane(k), self.0[2].lane(k))
     }
 }
 
@@ -301,11 +286,6 @@ impl<T: Real> S6<T> {
     #[inline(always)]
     pub fn cross_force_add(&self, f: &Self, acc: &Self) -> Self {
         S6 { w: self.v.cross_add(&f.v, &self.w.cross_add(&f.w, &acc.w)), v: self.w.cross_add(&f.v, &acc.v) }
-    }
-    /// Lane `k` as an nalgebra vector.
-    #[inline(always)]
-    pub fn lane(&self, k: usize) -> Vec6 {
-        Vec6::from_fn(|i, _| self.get(i).lane(k))
     }
 }
 
