@@ -70,21 +70,45 @@ class Fluid:
         """A copy with another current (m/s, base frame)."""
 
 class Arm:
-    """A serial arm, read-only. Get one with :func:`load` or :func:`loads`; every method
-    computes from the state it is given and leaves the arm unchanged."""
+    """An arm, read-only: a kinematic tree of bodies (a serial chain, or branches such as
+    a gripper's jaws), fixed links merged into their parents. Get one with :func:`load` or
+    :func:`loads`; every method computes from the state it is given and leaves the arm
+    unchanged."""
 
     @property
     def dof(self) -> int:
-        """Number of joints ``n``."""
+        """Number of moving joints ``n``."""
+    @property
+    def nq(self) -> int:
+        """Number of position coordinates (``n`` while every joint has one)."""
+    @property
+    def nv(self) -> int:
+        """Number of velocity coordinates: the length of ``qd``, ``qdd`` and ``tau``."""
+    @property
+    def link_names(self) -> list[str]:
+        """The moving bodies' link names, body order (fixed links are merged: see
+        :attr:`frame_names`)."""
+    @property
+    def parents(self) -> list[int]:
+        """Each body's parent body, ``-1`` for the base (``parents[i] < i``)."""
+    @property
+    def frame_names(self) -> list[str]:
+        """Every named frame: each body's own (its link's name), the merged fixed links',
+        ``"tool"`` and the model file's ``[[frame]]`` tables."""
+    def frames(self) -> list[dict[str, Any]]:
+        """Per frame: ``name``, ``body`` (the body it is fixed on, ``-1`` for the base) and
+        ``placement`` (4×4, in that body's frame)."""
+    def frame_pose(self, q: ArrayLike, frame: str) -> NDArray[np.float64]:
+        """The named frame in the base frame, ``(4, 4)`` (or ``(N, 4, 4)``)."""
     @property
     def name(self) -> str:
         """Model name."""
     @property
     def joint_names(self) -> list[str]:
-        """Joint names, base to tip."""
+        """Moving joints' names, body order (a joint has its link's name)."""
     @property
     def joint_types(self) -> list[str]:
-        """``"revolute"`` (q in rad) or ``"prismatic"`` (q in m), base to tip."""
+        """``"revolute"``, ``"continuous"`` (q in rad) or ``"prismatic"`` (q in m), body order."""
     @property
     def fluid(self) -> Fluid | None:
         """The fluid the arm is in; None for vacuum or air (whose forces are neglected)."""
@@ -102,7 +126,7 @@ class Arm:
         """Suspicious but usable values found at load (each names its field)."""
     @property
     def tool(self) -> list[list[float]]:
-        """The tool frame in the last link's frame, 4×4 homogeneous transform."""
+        """The tool frame in the frame of the body it is fixed on, 4×4 homogeneous transform."""
     def links(self) -> list[dict[str, Any]]:
         """Per link: ``name``, ``mass`` (kg), ``com`` (m, link frame), ``inertia`` (kg m²,
         about the centre of mass, link axes), ``volume`` (m³), ``cob`` (m, link frame),
@@ -151,9 +175,10 @@ class Arm:
         homogeneous transforms, ``(n + 1, 4, 4)`` (or ``(N, n + 1, 4, 4)``)."""
     def tool_pose(self, q: ArrayLike) -> NDArray[np.float64]:
         """The tool frame in the base frame, ``(4, 4)`` (or ``(N, 4, 4)``)."""
-    def jacobian(self, q: ArrayLike) -> NDArray[np.float64]:
-        """Geometric Jacobian of the tool frame, base frame, rows ``[ω; v]`` (angular
-        velocity, velocity of the tool origin): ``(6, n)`` (or ``(N, 6, n)``)."""
+    def jacobian(self, q: ArrayLike, frame: str = "tool") -> NDArray[np.float64]:
+        """Geometric Jacobian of a named frame (the tool's by default), base frame, rows
+        ``[ω; v]`` (angular velocity, velocity of the frame's origin): ``(6, n)`` (or
+        ``(N, 6, n)``); columns of joints that do not move the frame are zero."""
     def torque_terms(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> dict[str, NDArray[np.float64]]:
         """The torques by origin, summing to :meth:`inverse_dynamics`: ``rigid_inertia``
         (``M(q) qdd`` of the links), ``rigid_coriolis``, ``gravity`` (the links' weight),

@@ -6,8 +6,7 @@ mod sim;
 
 use std::sync::{Arc, Mutex};
 
-use hydroarm::algo::batch::for_each_row;
-use hydroarm::algo::lanes::rnea_batch;
+use hydroarm::algo::batch::{for_each_row, rnea_batch};
 use hydroarm::algo::TERM_NAMES;
 use hydroarm::spatial::{Pose, Vec3, Vec6};
 use hydroarm::{Data, Error, Model};
@@ -204,8 +203,7 @@ fn slices(rows: &Rows) -> Vec<&[f64]> {
 }
 
 fn pose_matrix(p: &Pose) -> [[f64; 4]; 4] {
-    let m = p.to_matrix();
-    std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
+    p.to_matrix()
 }
 
 /// Shape a flat result as `(m,)` or `(N, m)`.
@@ -249,15 +247,50 @@ impl Arm {
     fn joint_names(&self) -> Vec<String> {
         self.model.joints.iter().map(|j| j.name.clone()).collect()
     }
-    /// Joint types, `"revolute"` or `"prismatic"`.
+    /// Joint types of the moving joints: `"revolute"`, `"continuous"` or `"prismatic"`.
     #[getter]
     fn joint_types(&self) -> Vec<&'static str> {
+        self.model.joints.iter().map(|j| j.kind.name()).collect()
+    }
+    /// Number of position coordinates (equal to `nv` while every joint has one degree of
+    /// freedom).
+    #[getter]
+    fn nq(&self) -> usize {
+        self.model.nq()
+    }
+    /// Number of velocity coordinates: the length of `q̇`, `q̈` and `τ`.
+    #[getter]
+    fn nv(&self) -> usize {
+        self.model.nv()
+    }
+    /// The moving bodies' link names, body order (fixed links are merged into their parents:
+    /// see `frame_names`).
+    #[getter]
+    fn link_names(&self) -> Vec<String> {
+        self.model.links.iter().map(|l| l.name.clone()).collect()
+    }
+    /// Each body's parent body, `-1` for the base.
+    #[getter]
+    fn parents(&self) -> Vec<i64> {
+        self.model.parents.iter().map(|p| p.map_or(-1, |p| p as i64)).collect()
+    }
+    /// Every named frame: each body's own, the merged fixed links', `"tool"`, the others.
+    #[getter]
+    fn frame_names(&self) -> Vec<String> {
+        self.model.frames.iter().map(|f| f.name.clone()).collect()
+    }
+    /// The named frames as a list of dicts: name, body (its index, `-1` for the base) and
+    /// placement (4×4, in that body's frame).
+    fn frames<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         self.model
-            .joints
+            .frames
             .iter()
-            .map(|j| match j.kind {
-                hydroarm::JointKind::Revolute => "revolute",
-                hydroarm::JointKind::Prismatic => "prismatic",
+            .map(|f| {
+                let d = PyDict::new(py);
+                d.set_item("name", &f.name)?;
+                d.set_item("body", f.body.map_or(-1, |b| b as i64))?;
+                d.set_item("placement", pose_matrix(&f.placement))?;
+                Ok(d)
             })
             .collect()
     }
@@ -343,11 +376,7 @@ impl Arm {
             .map(|j| {
                 let d = PyDict::new(py);
                 d.set_item("name", &j.name)?;
-                let kind = match j.kind {
-                    hydroarm::JointKind::Revolute => "revolute",
-                    hydroarm::JointKind::Prismatic => "prismatic",
-                };
-                d.set_item("type", kind)?;
+                d.set_item("type", j.kind.name())?;
                 d.set_item("pre", pose_matrix(&j.pre))?;
                 d.set_item("axis", [j.axis[0], j.axis[1], j.axis[2]])?;
                 d.set_item("offset", j.offset)?;
@@ -358,10 +387,10 @@ impl Arm {
             .collect()
     }
 
-    /// The tool frame in the last link's frame (4×4).
+    /// The tool frame in the frame of the link it is fixed on (4×4).
     #[getter]
     fn tool(&self) -> [[f64; 4]; 4] {
-        pose_matrix(&self.model.tool)
+        pose_matrix(&self.model.frames[self.model.tool].placement)
     }
 
     /// The payload as a dict (mass, com, inertia, volume, cob), or None.
@@ -428,13 +457,8 @@ impl Arm {
         let n = self.model.nv();
         let rows = state_args(py, &[("q", q)], n)?;
         let out = self.eval(py, &rows, n * n, |data, x, out| {
-            let m = hydroarm::mass_matrix(&self.model, data, x[0])?;
-            // row-major
-            for r in 0..n {
-                for c in 0..n {
-                    out[r * n + c] = m[(r, c)];
-                }
-            }
+            hydroarm::mass_matrix(&self.model, data, x[0])?;
+            out.copy_from_slice(&data.m);
             Ok(())
         })?;
         matrix_out(py, &rows, n, n, out)
@@ -465,12 +489,12 @@ impl Arm {
     /// `G(q)`: torques holding the arm still against weight and buoyancy (payload included).
     fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
-        if let Some(out) = self.rnea_lanes(py, &[q], hydroarm::algo::rnea::GRAVITY)? {
+        if let Some(out) = self.rnea_lanes(py, &[q], hydroarm::algo::GRAVITY)? {
             return Ok(out);
         }
         let rows = state_args(py, &[("q", q)], n)?;
         if rows.batched {
-            return self.lanes_out(py, rows.count, &slices(&rows), hydroarm::algo::rnea::GRAVITY);
+            return self.lanes_out(py, rows.count, &slices(&rows), hydroarm::algo::GRAVITY);
         }
         let out = self.eval(py, &rows, n, |data, x, out| {
             out.copy_from_slice(hydroarm::gravity(&self.model, data, x[0])?);
@@ -482,12 +506,12 @@ impl Arm {
     /// `H(q, q̇)`: Coriolis and centrifugal torques, rigid and added mass; no weight, no drag.
     fn bias<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
-        if let Some(out) = self.rnea_lanes(py, &[q, qd], hydroarm::algo::rnea::BIAS)? {
+        if let Some(out) = self.rnea_lanes(py, &[q, qd], hydroarm::algo::BIAS)? {
             return Ok(out);
         }
         let rows = state_args(py, &[("q", q), ("qd", qd)], n)?;
         if rows.batched {
-            return self.lanes_out(py, rows.count, &slices(&rows), hydroarm::algo::rnea::BIAS);
+            return self.lanes_out(py, rows.count, &slices(&rows), hydroarm::algo::BIAS);
         }
         let out = self.eval(py, &rows, n, |data, x, out| {
             out.copy_from_slice(hydroarm::bias(&self.model, data, x[0], x[1])?);
@@ -499,12 +523,12 @@ impl Arm {
     /// `T(q, q̇)`: torques overcoming strip-theory drag (zero in vacuum).
     fn drag<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
-        if let Some(out) = self.rnea_lanes(py, &[q, qd], hydroarm::algo::rnea::DRAG)? {
+        if let Some(out) = self.rnea_lanes(py, &[q, qd], hydroarm::algo::DRAG)? {
             return Ok(out);
         }
         let rows = state_args(py, &[("q", q), ("qd", qd)], n)?;
         if rows.batched {
-            return self.lanes_out(py, rows.count, &slices(&rows), hydroarm::algo::rnea::DRAG);
+            return self.lanes_out(py, rows.count, &slices(&rows), hydroarm::algo::DRAG);
         }
         let out = self.eval(py, &rows, n, |data, x, out| {
             out.copy_from_slice(hydroarm::drag(&self.model, data, x[0], x[1])?);
@@ -569,12 +593,32 @@ impl Arm {
         matrix_out(py, &rows, 4, 4, out)
     }
 
-    /// Geometric Jacobian of the tool frame, base frame, rows `[ω; v]`: `(6, n)` or `(N, 6, n)`.
-    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    /// The pose (4×4, base frame) of the named frame: `(4, 4)` or `(N, 4, 4)`.
+    fn frame_pose<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &str) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
+        let k = self.model.frame(frame).map_err(to_py)?;
+        let rows = state_args(py, &[("q", q)], n)?;
+        let out = self.eval(py, &rows, 16, |data, x, out| {
+            hydroarm::forward_kinematics(&self.model, data, x[0])?;
+            let m = pose_matrix(&hydroarm::frame_pose(&self.model, data, k));
+            for r in 0..4 {
+                out[r * 4..r * 4 + 4].copy_from_slice(&m[r]);
+            }
+            Ok(())
+        })?;
+        matrix_out(py, &rows, 4, 4, out)
+    }
+
+    /// Geometric Jacobian of a named frame (the tool's by default), base frame, rows
+    /// `[ω; v]` (the frame's angular velocity, the velocity of its origin): `(6, n)` or
+    /// `(N, 6, n)`. Columns of joints that do not move the frame are zero.
+    #[pyo3(signature = (q, frame = "tool"))]
+    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &str) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.model.nv();
+        let k = self.model.frame(frame).map_err(to_py)?;
         let rows = state_args(py, &[("q", q)], n)?;
         let out = self.eval(py, &rows, 6 * n, |data, x, out| {
-            let j = hydroarm::jacobian(&self.model, data, x[0])?;
+            let j = hydroarm::frame_jacobian(&self.model, data, x[0], k)?;
             for r in 0..6 {
                 for c in 0..n {
                     out[r * n + c] = j[(r, c)];

@@ -1,4 +1,4 @@
-//! Time the lane functions `hydroarm::lanes::math::{sin_cos, ln}` against `std`'s scalar
+//! Time the lane functions `hydroarm::simd::math::{sin_cos, ln}` against `std`'s scalar
 //! ones: `cargo run --release --example bench_lane_math`. Prints nanoseconds per value for
 //! `std`, for the lane code one value at a time (W = 1, no target features), four at a time
 //! inside `#[target_feature(enable = "avx2,fma")]` and eight at a time inside
@@ -8,7 +8,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use hydroarm::lanes::math;
+use hydroarm::simd::math;
 
 const N: usize = 1 << 20;
 

@@ -6,7 +6,8 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use hydroarm::algo::lanes::{rnea_batch, Width};
+use hydroarm::algo::batch::rnea_batch;
+use hydroarm::simd::dispatch::Width;
 use hydroarm::{io, Data, Fluid, Model, Terms};
 
 fn time<F: FnMut(usize)>(label: &str, reps: usize, mut f: F) {

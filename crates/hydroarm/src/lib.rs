@@ -1,8 +1,9 @@
 //! # hydroarm
 //!
 //! Dynamics of underwater manipulators: recursive Newton–Euler inverse dynamics, the mass
-//! matrix and forward dynamics of serial arms, in vacuum and in water — buoyancy, added mass
-//! inside the mass matrix, strip-theory drag integrated exactly, currents.
+//! matrix and forward dynamics of arms that are kinematic trees (grippers, two arms on one
+//! base), in vacuum and in water — buoyancy, added mass inside the mass matrix, strip-theory
+//! drag integrated exactly, currents.
 //!
 //! A [`Model`] is built once (from a model file, [`io::load`]) and never changes; every
 //! algorithm works in a [`Data`] workspace, one per thread:
@@ -20,28 +21,41 @@
 //! Conventions (`docs/notation.md`): SI units, spatial vectors `[angular; linear]` in body
 //! coordinates, gravity and current given in the base frame.
 //!
-//! The recursions (RNEA, ABA) and the drag kernel are written once over a scalar type,
-//! [`lanes::Real`]: one `f64`, or several states in SIMD lanes, which is how
-//! [`algo::lanes`] runs a batch (8 states per instruction with AVX-512, 4 with AVX2, picked
-//! at run time).
+//! The modules, each depending only on those listed before it:
+//!
+//! - [`simd`]: the scalar type [`simd::Real`] — one `f64`, or several states in SIMD lanes —
+//!   its lane math, and the one CPU-feature dispatch;
+//! - [`spatial`]: the one spatial algebra over that scalar (3- and 6-vectors, poses, 6×6
+//!   symmetric inertias), and the nalgebra types the model is described in;
+//! - [`joint`]: joint kinds, placements as elementary steps, motion subspaces;
+//! - [`hydro`]: fluids, cylinders, added mass and strip drag, as pure kernels on local
+//!   quantities;
+//! - [`model`]: the immutable [`Model`] — a tree of bodies (`parents[i] < i`), named frames,
+//!   fixed joints merged at build time;
+//! - [`algo`]: [`Data`], the body-force stage, RNEA, CRBA, ABA, kinematics, the torque
+//!   breakdown and batches (8 states per instruction with AVX-512, 4 with AVX2);
+//! - [`sim`]: references, controllers, drives, integrators, the rollout;
+//! - [`io`]: the model file and its `[simulation]` table, validated with precise errors.
 #![warn(missing_docs)]
 
+pub mod simd;
+pub mod spatial;
+pub mod joint;
+pub mod hydro;
+pub mod model;
 pub mod algo;
 pub mod error;
-pub mod hydro;
 pub mod io;
-pub mod lanes;
-pub mod model;
 pub mod sim;
-pub mod spatial;
 
 pub use algo::{
-    base_wrench, bias, drag, forward_dynamics, forward_kinematics, gravity, inverse_dynamics, jacobian, mass_matrix,
-    rnea, tool_pose, torque_terms, Terms, TorqueTerms,
+    base_wrench, bias, drag, forward_dynamics, forward_kinematics, frame_jacobian, frame_pose, gravity,
+    inverse_dynamics, jacobian, mass_matrix, rnea, tool_pose, torque_terms, Data, Terms, TorqueTerms,
 };
 pub use error::{Error, Result};
 pub use hydro::{Cylinder, DragCoefficient, Fluid};
-pub use model::{Data, Joint, JointKind, Link, Model, Payload};
+pub use joint::{Joint, JointKind};
+pub use model::{Frame, FrameSpec, Link, LinkSpec, Model, Payload};
 
 #[cfg(test)]
 mod tests;

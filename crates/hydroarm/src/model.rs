@@ -1,433 +1,22 @@
-//! The arm: an immutable [`Model`], built once, and the per-thread workspace [`Data`].
+//! The arm: an immutable [`Model`], built once from links, joints and frames.
 //!
-//! Bodies are numbered `0..n` in code (body `i` is moved by joint `i`, its parent is `i - 1`,
-//! the base is the parent of body 0); the docs and the model file count links from 1, as
-//! robotics texts do.
-
-use nalgebra::{DMatrix, DVector};
+//! The model is a kinematic tree (Featherstone's `model.parent`): bodies are numbered `0..n`
+//! in code, body `i` is moved by joint `i`, and its parent `parents[i]` is an earlier body
+//! (`parents[i] < i`) or the base (`None`); a body may have several children. The docs and
+//! the model file count links from 1, as robotics texts do.
+//!
+//! A [fixed](JointKind::Fixed) joint is merged when the model is built ([`Model::tree`]):
+//! the welded link's mass, inertia, volume and cylinders are carried into its parent with
+//! their placement, its frame stays available by name ([`Model::frame`]), and links and
+//! frames that hang from it hang from its parent with the placement composed. No algorithm
+//! sees a fixed joint.
+//!
+//! The model knows no algorithm: the per-state workspace is [`crate::algo::Data`].
 
 use crate::error::{Error, Result};
-use crate::hydro::drag::DragPack;
-use crate::hydro::{cylinder_added_mass, Cylinder, Fluid};
-use crate::lanes::spatial::{fma, Pose as LPose, Sym6, M3, S6, V3};
-use crate::lanes::Real;
-use crate::spatial::{join, rigid_inertia, skew, Mat3, Mat6, Pose, RigidInertia, Vec3, Vec6};
-
-/// Joint type.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum JointKind {
-    /// Rotation about the joint axis by `q` rad.
-    Revolute,
-    /// Translation along the joint axis by `q` m.
-    Prismatic,
-}
-
-/// A joint: the placement of body `i` in its parent as `pre · J(q + offset) · post`, where
-/// `J` turns about (or slides along) the unit `axis` of the frame after `pre`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Joint {
-    /// Joint name.
-    pub name: String,
-    /// Revolute or prismatic.
-    pub kind: JointKind,
-    /// Fixed placement before the joint's motion.
-    pub pre: Pose,
-    /// Unit joint axis, in the frame after `pre`.
-    pub axis: Vec3,
-    /// Joint offset added to `q` (D-H `theta` of a revolute, `d` of a prismatic joint).
-    pub offset: f64,
-    /// Fixed placement after the joint's motion, ending in the body frame.
-    pub post: Pose,
-    /// Motion subspace `S`, body coordinates (constant): the body's spatial velocity per unit `q̇`.
-    pub s: Vec6,
-    /// `axis` is exactly `z` (every D-H row): `placement` turns two columns of `pre` instead
-    /// of composing a Rodrigues rotation.
-    axis_is_z: bool,
-    /// `post` is a pure translation (modified D-H rows, general placements).
-    post_is_translation: bool,
-    /// The shape of `s`, for the products the recursions take with it.
-    subspace: Subspace,
-    /// A revolute D-H row as elementary steps, `pre · Rz(q + offset) · post`: the recursions
-    /// apply them one by one, a few multiplications each, instead of a general placement.
-    steps: Option<Steps>,
-}
-
-/// The elementary factors of a revolute D-H row, in a fixed order (no loop and no branch per
-/// factor in the recursions; a factor that is the identity costs a few multiplications).
-/// `(c, s)` are the cosine and sine of the twist `α`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) enum Steps {
-    /// Modified (Craig): `Rx(α) Tx(a) · Rz(q + θ) · Tz(d)`.
-    Mdh { c: f64, s: f64, a: f64, d: f64 },
-    /// Standard: `Rz(q + θ) · Tz(d) Tx(a) Rx(α)`.
-    Dh { c: f64, s: f64, a: f64, d: f64 },
-}
-
-/// Motion vector through `Rx(α)` (parent → child).
-#[inline(always)]
-fn rx_to_child<T: Real>(c: f64, s: f64, m: &S6<T>) -> S6<T> {
-    let (c, s) = (T::splat(c), T::splat(s));
-    S6::new(rot_x_tr(c, s, &m.w), rot_x_tr(c, s, &m.v))
-}
-
-/// Motion vector through `Tx(a)`: `v + ω × (a, 0, 0)`.
-#[inline(always)]
-fn tx_to_child<T: Real>(a: f64, m: &S6<T>) -> S6<T> {
-    let (a, w, v) = (T::splat(a), &m.w.0, &m.v.0);
-    S6::new(m.w, V3::new(v[0], fma(a, w[2], v[1]), fma(-a, w[1], v[2])))
-}
-
-/// Motion vector through `Tz(d)`: `v + ω × (0, 0, d)`.
-#[inline(always)]
-fn tz_to_child<T: Real>(d: f64, m: &S6<T>) -> S6<T> {
-    let (d, w, v) = (T::splat(d), &m.w.0, &m.v.0);
-    S6::new(m.w, V3::new(fma(d, w[1], v[0]), fma(-d, w[0], v[1]), v[2]))
-}
-
-/// Force vector back through `Rx(α)` (child → parent).
-#[inline(always)]
-fn rx_to_parent<T: Real>(c: f64, s: f64, f: &S6<T>) -> S6<T> {
-    let (c, s) = (T::splat(c), T::splat(s));
-    S6::new(rot_x(c, s, &f.w), rot_x(c, s, &f.v))
-}
-
-/// Force vector back through `Tx(a)`: `n + (a, 0, 0) × f`.
-#[inline(always)]
-fn tx_to_parent<T: Real>(a: f64, f: &S6<T>) -> S6<T> {
-    let (a, n, l) = (T::splat(a), &f.w.0, &f.v.0);
-    S6::new(V3::new(n[0], fma(-a, l[2], n[1]), fma(a, l[1], n[2])), f.v)
-}
-
-/// Force vector back through `Tz(d)`: `n + (0, 0, d) × f`.
-#[inline(always)]
-fn tz_to_parent<T: Real>(d: f64, f: &S6<T>) -> S6<T> {
-    let (d, n, l) = (T::splat(d), &f.w.0, &f.v.0);
-    S6::new(V3::new(fma(-d, l[1], n[0]), fma(d, l[0], n[1]), n[2]), f.v)
-}
-
-/// `Rx x` for `Rx` the rotation with cosine `c` and sine `s`.
-#[inline(always)]
-fn rot_x<T: Real>(c: T, s: T, x: &V3<T>) -> V3<T> {
-    let x = &x.0;
-    V3::new(x[0], fma(c, x[1], -(s * x[2])), fma(s, x[1], c * x[2]))
-}
-
-/// `Rxᵀ x`.
-#[inline(always)]
-fn rot_x_tr<T: Real>(c: T, s: T, x: &V3<T>) -> V3<T> {
-    let x = &x.0;
-    V3::new(x[0], fma(c, x[1], s * x[2]), fma(c, x[2], -(s * x[1])))
-}
-
-/// `Rz x`.
-#[inline(always)]
-fn rot_z<T: Real>(c: T, s: T, x: &V3<T>) -> V3<T> {
-    let x = &x.0;
-    V3::new(fma(c, x[0], -(s * x[1])), fma(s, x[0], c * x[1]), x[2])
-}
-
-/// `Rzᵀ x`.
-#[inline(always)]
-fn rot_z_tr<T: Real>(c: T, s: T, x: &V3<T>) -> V3<T> {
-    let x = &x.0;
-    V3::new(fma(c, x[0], s * x[1]), fma(c, x[1], -(s * x[0])), x[2])
-}
-
-/// A joint's placement at `q`, as the recursions carry it from the forward to the backward
-/// pass: the cosine and sine of a revolute D-H row's angle (its steps do the rest), or the
-/// placement itself.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) enum Xf<T> {
-    /// `Rz(q + offset)` between the joint's steps, as `(cos, sin)`.
-    Rz(T, T),
-    /// Any other joint.
-    Pose(LPose<T>),
-}
-
-/// Special forms of a joint's motion subspace: most joints turn about, or slide along, the
-/// body's own `z` axis, and products with `S` then cost a few multiplications.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Subspace {
-    /// `S = [e_z; 0]`.
-    RevoluteZ,
-    /// `S = [0; e_z]`.
-    PrismaticZ,
-    /// Any other `S`.
-    General,
-}
-
-impl Joint {
-    /// A joint from a general placement: `pre`, then motion about/along `axis`.
-    pub fn general(name: &str, kind: JointKind, pre: Pose, axis: Vec3, offset: f64, post: Pose) -> Self {
-        let axis = axis.normalize();
-        // S is the joint-frame motion [u; 0] (revolute) or [0; u] (prismatic), seen in the
-        // body frame at the end of `post`
-        let sj = match kind {
-            JointKind::Revolute => join(&axis, &Vec3::zeros()),
-            JointKind::Prismatic => join(&Vec3::zeros(), &axis),
-        };
-        let s = post.motion_to_child(&sj);
-        let axis_is_z = axis == Vec3::z();
-        let post_is_translation = post.r == Mat3::identity();
-        let subspace = if s == Vec6::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0) {
-            Subspace::RevoluteZ
-        } else if s == Vec6::new(0.0, 0.0, 0.0, 0.0, 0.0, 1.0) {
-            Subspace::PrismaticZ
-        } else {
-            Subspace::General
-        };
-        Joint { name: name.into(), kind, pre, axis, offset, post, s, axis_is_z, post_is_translation, subspace, steps: None }
-    }
-
-    /// Modified D-H row (Craig): `T(i-1,i) = Rx(α) Tx(a) Rz(θ + q) Tz(d)` for a revolute
-    /// joint, `Rx(α) Tx(a) Rz(θ) Tz(d + q)` for a prismatic one.
-    pub fn mdh(name: &str, kind: JointKind, a: f64, alpha: f64, d: f64, theta: f64) -> Self {
-        let base = Pose::rot_x(alpha).then(&Pose::translation(Vec3::new(a, 0.0, 0.0)));
-        match kind {
-            JointKind::Revolute => Self::general(
-                name,
-                kind,
-                base,
-                Vec3::z(),
-                theta,
-                Pose::translation(Vec3::new(0.0, 0.0, d)),
-            )
-            .with_steps(Steps::Mdh { c: alpha.cos(), s: alpha.sin(), a, d }),
-            JointKind::Prismatic => {
-                Self::general(name, kind, base.then(&Pose::rot_z(theta)), Vec3::z(), d, Pose::identity())
-            }
-        }
-    }
-
-    /// Standard D-H row: `T(i-1,i) = Rz(θ + q) Tz(d) Tx(a) Rx(α)` for a revolute joint,
-    /// `Rz(θ) Tz(d + q) Tx(a) Rx(α)` for a prismatic one.
-    pub fn dh(name: &str, kind: JointKind, a: f64, alpha: f64, d: f64, theta: f64) -> Self {
-        let tail = Pose::translation(Vec3::new(a, 0.0, 0.0)).then(&Pose::rot_x(alpha));
-        match kind {
-            JointKind::Revolute => Self::general(
-                name,
-                kind,
-                Pose::identity(),
-                Vec3::z(),
-                theta,
-                Pose::translation(Vec3::new(0.0, 0.0, d)).then(&tail),
-            )
-            .with_steps(Steps::Dh { c: alpha.cos(), s: alpha.sin(), a, d }),
-            JointKind::Prismatic => Self::general(name, kind, Pose::rot_z(theta), Vec3::z(), d, tail),
-        }
-    }
-
-    /// `S x`: the body's spatial velocity (or acceleration) from a joint rate (acceleration) `x`.
-    #[inline]
-    pub fn motion(&self, x: f64) -> Vec6 {
-        self.motion_t(x).into()
-    }
-
-    /// `v ×m (S q̇)`: the velocity-product acceleration of the joint's own motion.
-    #[inline]
-    pub fn cross_motion(&self, v: &Vec6, qd: f64) -> Vec6 {
-        self.cross_motion_t(&S6::from(v), qd).into()
-    }
-
-    /// `Sᵀ f`: the joint torque (force) that a body force `f` needs.
-    #[inline]
-    pub fn project(&self, f: &Vec6) -> f64 {
-        self.project_t(&S6::from(f))
-    }
-
-    /// Placement of the body frame in its parent at joint position `q`:
-    /// `pre · J(q + offset) · post`.
-    #[inline]
-    pub fn placement(&self, q: f64) -> Pose {
-        self.placement_t(q).into()
-    }
-
-    /// Attach the elementary steps of a revolute D-H row; they compose to `pre` and `post`.
-    fn with_steps(mut self, steps: Steps) -> Self {
-        debug_assert!(self.kind == JointKind::Revolute && self.axis_is_z);
-        self.steps = Some(steps);
-        self
-    }
-
-    /// The joint's placement at `q`, for [`to_child_t`](Self::to_child_t) and the like.
-    #[inline(always)]
-    pub(crate) fn xf_t<T: Real>(&self, q: T) -> Xf<T> {
-        if self.steps.is_some() {
-            let (s, c) = (q + T::splat(self.offset)).sin_cos();
-            Xf::Rz(c, s)
-        } else {
-            Xf::Pose(self.placement_t(q))
-        }
-    }
-
-    /// The placement as a pose.
-    #[inline(always)]
-    pub(crate) fn pose_t<T: Real>(&self, x: &Xf<T>) -> LPose<T> {
-        match (x, &self.steps) {
-            (Xf::Rz(c, s), Some(_)) => self.revolute_z(*c, *s),
-            (Xf::Pose(p), _) => *p,
-            (Xf::Rz(..), None) => unreachable!("only joints with steps carry Rz"),
-        }
-    }
-
-    /// Motion vector parent → child (`X m`).
-    #[inline(always)]
-    pub(crate) fn to_child_t<T: Real>(&self, x: &Xf<T>, m: &S6<T>) -> S6<T> {
-        match (x, &self.steps) {
-            (Xf::Rz(c, s), Some(steps)) => {
-                let rz = |m: &S6<T>| S6::new(rot_z_tr(*c, *s, &m.w), rot_z_tr(*c, *s, &m.v));
-                match *steps {
-                    Steps::Mdh { c, s, a, d } => tz_to_child(d, &rz(&tx_to_child(a, &rx_to_child(c, s, m)))),
-                    Steps::Dh { c, s, a, d } => rx_to_child(c, s, &tx_to_child(a, &tz_to_child(d, &rz(m)))),
-                }
-            }
-            _ => self.pose_t(x).motion_to_child(m),
-        }
-    }
-
-    /// A 3-vector (gravity, the current) into the child's axes (`Rᵀ x`).
-    #[inline(always)]
-    pub(crate) fn rot_to_child_t<T: Real>(&self, x: &Xf<T>, v: &V3<T>) -> V3<T> {
-        match (x, &self.steps) {
-            (Xf::Rz(cz, sz), Some(steps)) => match *steps {
-                Steps::Mdh { c, s, .. } => rot_z_tr(*cz, *sz, &rot_x_tr(T::splat(c), T::splat(s), v)),
-                Steps::Dh { c, s, .. } => rot_x_tr(T::splat(c), T::splat(s), &rot_z_tr(*cz, *sz, v)),
-            },
-            (Xf::Pose(p), _) => p.r.tr_mul(v),
-            _ => unreachable!("only joints with steps carry Rz"),
-        }
-    }
-
-    /// Force vector child → parent (`Xᵀ f`).
-    #[inline(always)]
-    pub(crate) fn to_parent_t<T: Real>(&self, x: &Xf<T>, f: &S6<T>) -> S6<T> {
-        match (x, &self.steps) {
-            (Xf::Rz(c, s), Some(steps)) => {
-                let rz = |f: &S6<T>| S6::new(rot_z(*c, *s, &f.w), rot_z(*c, *s, &f.v));
-                match *steps {
-                    Steps::Mdh { c, s, a, d } => rx_to_parent(c, s, &tx_to_parent(a, &rz(&tz_to_parent(d, f)))),
-                    Steps::Dh { c, s, a, d } => rz(&tz_to_parent(d, &tx_to_parent(a, &rx_to_parent(c, s, f)))),
-                }
-            }
-            _ => self.pose_t(x).force_to_parent(f),
-        }
-    }
-
-    /// `Xᵀ I X`: a spatial inertia of the body seen from its parent (composite, articulated).
-    #[inline(always)]
-    pub(crate) fn inertia_to_parent_t<T: Real>(&self, x: &Xf<T>, i: &Sym6<T>) -> Sym6<T> {
-        match (x, &self.steps) {
-            (Xf::Rz(cz, sz), Some(steps)) => match *steps {
-                Steps::Mdh { c, s, a, d } => i
-                    .shift_axis::<2>(T::splat(d))
-                    .conj_rz(*cz, *sz)
-                    .shift_axis::<0>(T::splat(a))
-                    .conj_rx(T::splat(c), T::splat(s)),
-                Steps::Dh { c, s, a, d } => i
-                    .conj_rx(T::splat(c), T::splat(s))
-                    .shift_axis::<0>(T::splat(a))
-                    .shift_axis::<2>(T::splat(d))
-                    .conj_rz(*cz, *sz),
-            },
-            _ => i.to_parent(&self.pose_t(x)),
-        }
-    }
-
-    /// `I S` for a spatial inertia `I` (composite or articulated): a column of `I` for a
-    /// joint about or along `z`.
-    #[inline(always)]
-    pub(crate) fn inertia_times_s_t<T: Real>(&self, i: &Sym6<T>) -> S6<T> {
-        match self.subspace {
-            Subspace::RevoluteZ => i.col(2),
-            Subspace::PrismaticZ => i.col(5),
-            Subspace::General => i.mul(&S6::splat(&self.s)),
-        }
-    }
-
-    /// `pre · Rz · post` for a revolute joint about `z`, from the cosine and sine of its angle.
-    #[inline(always)]
-    fn revolute_z<T: Real>(&self, c: T, s: T) -> LPose<T> {
-        // pre.r · Rz(x): turn the first two columns of pre.r by x
-        let (c0, c1) = (V3::<T>::splat(&self.pre.r.column(0).into()), V3::splat(&self.pre.r.column(1).into()));
-        let moved = LPose {
-            r: M3::from_columns(c1.scale_add(s, &c0.scale(c)), c0.scale(-s) + c1.scale(c), V3::splat(&self.pre.r.column(2).into())),
-            p: V3::splat(&self.pre.p),
-        };
-        self.then_post(moved)
-    }
-
-    /// `moved · post`.
-    #[inline(always)]
-    fn then_post<T: Real>(&self, moved: LPose<T>) -> LPose<T> {
-        let p = moved.p + moved.r.mul(&V3::splat(&self.post.p));
-        if self.post_is_translation {
-            LPose { r: moved.r, p }
-        } else {
-            let post = M3::<T>::splat(&self.post.r);
-            LPose { r: M3::from_columns(moved.r.mul(&post.col(0)), moved.r.mul(&post.col(1)), moved.r.mul(&post.col(2))), p }
-        }
-    }
-
-    /// [`motion`](Self::motion) over any [`Real`].
-    #[inline(always)]
-    pub(crate) fn motion_t<T: Real>(&self, x: T) -> S6<T> {
-        let z = T::zero();
-        match self.subspace {
-            Subspace::RevoluteZ => S6::new(V3::new(z, z, x), V3::zero()),
-            Subspace::PrismaticZ => S6::new(V3::zero(), V3::new(z, z, x)),
-            Subspace::General => S6::splat(&self.s).scale(x),
-        }
-    }
-
-    /// [`cross_motion`](Self::cross_motion) over any [`Real`].
-    #[inline(always)]
-    pub(crate) fn cross_motion_t<T: Real>(&self, v: &S6<T>, qd: T) -> S6<T> {
-        let z = T::zero();
-        let (w, l) = (&v.w.0, &v.v.0);
-        match self.subspace {
-            Subspace::RevoluteZ => S6::new(V3::new(w[1] * qd, -(w[0] * qd), z), V3::new(l[1] * qd, -(l[0] * qd), z)),
-            Subspace::PrismaticZ => S6::new(V3::zero(), V3::new(w[1] * qd, -(w[0] * qd), z)),
-            Subspace::General => v.cross_motion(&S6::splat(&self.s).scale(qd)),
-        }
-    }
-
-    /// [`project`](Self::project) over any [`Real`].
-    #[inline(always)]
-    pub(crate) fn project_t<T: Real>(&self, f: &S6<T>) -> T {
-        match self.subspace {
-            Subspace::RevoluteZ => f.w.0[2],
-            Subspace::PrismaticZ => f.v.0[2],
-            Subspace::General => f.dot_c(&self.s),
-        }
-    }
-
-    /// [`placement`](Self::placement) over any [`Real`].
-    #[inline(always)]
-    pub(crate) fn placement_t<T: Real>(&self, q: T) -> LPose<T> {
-        let x = q + T::splat(self.offset);
-        // pre · J(x)
-        let moved = match self.kind {
-            JointKind::Revolute if self.axis_is_z => {
-                let (s, c) = x.sin_cos();
-                return self.revolute_z(c, s);
-            }
-            JointKind::Revolute => {
-                // pre.r (1 + s K + (1 - c) K²), K = [axis]×
-                let (s, c) = x.sin_cos();
-                let k = skew(&self.axis);
-                let (r0, r1, r2) = (self.pre.r, self.pre.r * k, self.pre.r * k * k);
-                let omc = T::splat(1.0) - c;
-                let e = |i: usize, j: usize| fma(T::splat(r2[(i, j)]), omc, fma(T::splat(r1[(i, j)]), s, T::splat(r0[(i, j)])));
-                let r = M3([[e(0, 0), e(1, 0), e(2, 0)], [e(0, 1), e(1, 1), e(2, 1)], [e(0, 2), e(1, 2), e(2, 2)]]);
-                LPose { r, p: V3::splat(&self.pre.p) }
-            }
-            JointKind::Prismatic => {
-                LPose { r: M3::splat(&self.pre.r), p: V3::splat(&(self.pre.r * self.axis)).scale_add(x, &V3::splat(&self.pre.p)) }
-            }
-        };
-        self.then_post(moved)
-    }
-}
+use crate::hydro::{cylinder_added_mass, Cylinder, DragPack, Fluid};
+use crate::joint::{Joint, JointKind};
+use crate::spatial::{rigid_inertia, skew, Mat3, Mat6, Pose, RigidInertia, Sym6, Vec3};
 
 /// A link's mass properties and wet geometry, in its own body frame.
 #[derive(Clone, Debug, PartialEq)]
@@ -454,6 +43,11 @@ impl Link {
         Link { name: name.into(), mass, com, inertia, cylinders: vec![], volume: 0.0, cob: com }
     }
 
+    /// A massless, dry link: a frame only.
+    pub fn massless(name: &str) -> Self {
+        Link::dry(name, 0.0, Vec3::zeros(), Mat3::zeros())
+    }
+
     /// Set the wet geometry; volume and centre of buoyancy become the cylinders'.
     pub fn with_cylinders(mut self, cylinders: Vec<Cylinder>) -> Self {
         let (v, cob) = cylinders_volume(&cylinders);
@@ -461,6 +55,44 @@ impl Link {
         self.cob = if v > 0.0 { cob } else { self.com };
         self.cylinders = cylinders;
         self
+    }
+
+    /// The same link described in its parent's frame, where it sits at `x`.
+    pub fn placed(&self, x: &Pose) -> Link {
+        let r = x.rotation();
+        Link {
+            name: self.name.clone(),
+            mass: self.mass,
+            com: x.point(&self.com),
+            inertia: r * self.inertia * r.transpose(),
+            cylinders: self
+                .cylinders
+                .iter()
+                .map(|c| Cylinder::new(x.point(&c.from), x.point(&c.to), c.diameter, c.cd, c.ca, c.cf))
+                .collect(),
+            volume: self.volume,
+            cob: x.point(&self.cob),
+        }
+    }
+
+    /// Weld `other` (given in this link's frame) to this link: masses and volumes add, the
+    /// centres of mass and buoyancy are the weighted means, the inertia about the new centre
+    /// of mass follows the parallel-axis theorem, the cylinders are kept side by side.
+    pub fn merge(&mut self, other: &Link) {
+        let m = self.mass + other.mass;
+        let com = if m > 0.0 { (self.mass * self.com + other.mass * other.com) / m } else { self.com };
+        // I_c = Σ I_k + m_k [c_k - c]×[c_k - c]×ᵀ
+        let shift = |mk: f64, ck: &Vec3| {
+            let d = skew(&(ck - com));
+            mk * d * d.transpose()
+        };
+        self.inertia = self.inertia + shift(self.mass, &self.com) + other.inertia + shift(other.mass, &other.com);
+        let v = self.volume + other.volume;
+        self.cob = if v > 0.0 { (self.volume * self.cob + other.volume * other.cob) / v } else { com };
+        self.volume = v;
+        self.mass = m;
+        self.com = com;
+        self.cylinders.extend(other.cylinders.iter().copied());
     }
 }
 
@@ -471,19 +103,54 @@ pub fn cylinders_volume(cylinders: &[Cylinder]) -> (f64, Vec3) {
     (v, if v > 0.0 { moment / v } else { Vec3::zeros() })
 }
 
-/// A payload held at the tool frame: its weight follows world gravity.
+/// A payload held at a named frame (the tool's by default): its weight follows world gravity.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Payload {
     /// Mass, kg.
     pub mass: f64,
-    /// Centre of mass, m, tool frame.
+    /// Centre of mass, m, in its frame.
     pub com: Vec3,
-    /// Inertia about its centre of mass, kg m², tool axes.
+    /// Inertia about its centre of mass, kg m², in its frame's axes.
     pub inertia: Mat3,
     /// Displaced volume, m³ (0: no buoyancy).
     pub volume: f64,
-    /// Centre of buoyancy, m, tool frame.
+    /// Centre of buoyancy, m, in its frame.
     pub cob: Vec3,
+}
+
+/// A named frame fixed on a body (or on the base): a body's own frame, a merged fixed link's,
+/// the tool, a sensor.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    /// Name, unique among the model's frames.
+    pub name: String,
+    /// The body it is fixed on (`None`: the base).
+    pub body: Option<usize>,
+    /// Its placement in that body's frame.
+    pub placement: Pose,
+}
+
+/// One link as described, before fixed joints are merged: its joint (any kind, placed in
+/// the parent's frame), its mass properties and wet geometry, and its parent.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinkSpec {
+    /// The joint that places this link in its parent.
+    pub joint: Joint,
+    /// The link's mass properties and wet geometry, in its own frame.
+    pub link: Link,
+    /// The index of the parent among the specs (an earlier one), or `None` for the base.
+    pub parent: Option<usize>,
+}
+
+/// A named frame as described: placed in the frame of a link spec (or the base).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameSpec {
+    /// Name.
+    pub name: String,
+    /// The index of the link spec it is fixed on, or `None` for the base.
+    pub parent: Option<usize>,
+    /// Its placement in that link's frame.
+    pub placement: Pose,
 }
 
 /// What a body contributes, precomputed from the links, payload and fluid.
@@ -491,16 +158,22 @@ pub struct Payload {
 pub struct BodyDynamics {
     /// Rigid spatial inertia of the link about the body origin.
     pub rigid: Mat6,
-    /// Rigid spatial inertia of the payload (nonzero on the last body only).
+    /// Rigid spatial inertia of the payload (nonzero on the payload's body only).
     pub payload: Mat6,
     /// Added-mass matrix `M_A` (zero in vacuum).
     pub added: Mat6,
-    /// `rigid + payload` in compact form, for the recursions' products with a dry body.
+    /// The link's rigid inertia in compact form.
+    pub link_rigid: RigidInertia,
+    /// The payload's rigid inertia in compact form.
+    pub payload_rigid: RigidInertia,
+    /// `link + payload` in compact form, for the recursions' products with a dry body.
     pub rigid_body: RigidInertia,
     /// Whether the body has added mass (a wet link).
     pub wet: bool,
     /// `rigid + payload + added`: the inertia the recursions use.
     pub inertia: Mat6,
+    /// The same as a symmetric block inertia.
+    pub inertia_sym: Sym6<f64>,
     /// Link weight as mass and first moment `(m, m c)`.
     pub weight: (f64, Vec3),
     /// Payload weight `(m, m c)` in body coordinates.
@@ -513,35 +186,50 @@ pub struct BodyDynamics {
     pub net: (f64, Vec3),
 }
 
-/// The arm, read-only once built. Everything that changes with the state lives in [`Data`].
+/// The arm, read-only once built.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Model {
     /// Model name.
     pub name: String,
-    /// Joints, one per body.
+    /// Joints, one per body (moving joints only: fixed ones are merged).
     pub joints: Vec<Joint>,
-    /// Links, one per body.
+    /// Links, one per body, with the links welded to them merged in.
     pub links: Vec<Link>,
-    /// Tool frame in the last body's frame.
-    pub tool: Pose,
-    /// Payload at the tool frame.
+    /// `parents[i]`: body `i`'s parent, an earlier body, or `None` for the base.
+    pub parents: Vec<Option<usize>>,
+    /// Named frames: each body's own (its link's name), the merged fixed links', the tool
+    /// and the others the description gives.
+    pub frames: Vec<Frame>,
+    /// The tool frame: an index into `frames`.
+    pub tool: usize,
+    /// Payload, held at `frames[payload_frame]`.
     pub payload: Option<Payload>,
+    /// The payload's frame: an index into `frames` (the tool's unless the description says).
+    pub payload_frame: usize,
+    /// The links welded to the base, merged (massless if there are none): they do not move,
+    /// so they load only the base (`base_wrench`).
+    pub base: Link,
     /// Gravitational acceleration, m/s², base frame (e.g. `[0, 0, -9.81]`).
     pub gravity: Vec3,
     /// The surrounding fluid; `None` for vacuum (or air, whose effects are neglected).
     pub fluid: Option<Fluid>,
     /// Per-body dynamics derived from the above.
     pub bodies: Vec<BodyDynamics>,
+    /// Net weight minus buoyancy `(m, h)` of the base's welded links and of a payload held
+    /// there, base frame (derived).
+    pub base_net: (f64, Vec3),
     /// The cylinders packed for one state's drag in SIMD lanes (derived).
     pub(crate) drag_pack: DragPack,
+    /// Whether every body's parent is the one before it (a serial chain).
+    pub(crate) chain: bool,
     /// Warnings found while building (suspicious but usable values).
     pub warnings: Vec<String>,
 }
 
 impl Model {
-    /// Build a model. Checks what the algorithms rely on (at least one joint, one link per
-    /// joint, positive masses, finite values); the model-file loader checks more and says
-    /// where.
+    /// A serial arm: body `i` hangs from body `i - 1`, the tool frame is placed in the last
+    /// body at `tool`, the payload (if any) is held there. The model-file loader checks more
+    /// and says where.
     pub fn new(
         name: &str,
         joints: Vec<Joint>,
@@ -551,27 +239,117 @@ impl Model {
         gravity: Vec3,
         fluid: Option<Fluid>,
     ) -> Result<Model> {
-        if joints.is_empty() {
-            return Err(Error::model("link", "a model needs at least one link"));
-        }
         if joints.len() != links.len() {
             return Err(Error::model("link", format!("{} joints but {} links", joints.len(), links.len())));
         }
-        for (i, l) in links.iter().enumerate() {
-            if !(l.mass > 0.0 && l.mass.is_finite()) {
-                return Err(Error::model(format!("link[{}].mass", i + 1), format!("must be positive, got {}", l.mass)));
+        let n = joints.len();
+        let specs = joints
+            .into_iter()
+            .zip(links)
+            .enumerate()
+            .map(|(i, (joint, link))| LinkSpec { joint, link, parent: i.checked_sub(1) })
+            .collect();
+        let tool = FrameSpec { name: "tool".into(), parent: n.checked_sub(1), placement: tool };
+        Model::tree(name, specs, vec![tool], payload.map(|p| (p, "tool".to_string())), gravity, fluid)
+    }
+
+    /// A kinematic tree from its links as described (fixed joints among them, merged here)
+    /// and named frames (one of which must be, or is made, `"tool"`: on the last link, at
+    /// its origin, when none is given). The payload is held at the frame it names. Checks
+    /// what the algorithms rely on: parents before children, unique frame names (links may
+    /// share a name here; the model file refuses it), at least one moving joint, positive masses on moving links, a known payload frame.
+    pub fn tree(
+        name: &str,
+        specs: Vec<LinkSpec>,
+        mut frame_specs: Vec<FrameSpec>,
+        payload: Option<(Payload, String)>,
+        gravity: Vec3,
+        fluid: Option<Fluid>,
+    ) -> Result<Model> {
+        if specs.is_empty() {
+            return Err(Error::model("link", "a model needs at least one link"));
+        }
+        // where each spec ended up: (body or base, its frame's placement there)
+        let mut at: Vec<(Option<usize>, Pose)> = Vec::with_capacity(specs.len());
+        let (mut joints, mut links, mut parents): (Vec<Joint>, Vec<Link>, Vec<Option<usize>>) = (vec![], vec![], vec![]);
+        let mut base = Link::massless("base");
+        let mut welded = vec![];
+        for (k, spec) in specs.iter().enumerate() {
+            let field = |f: &str| format!("link[{}].{f}", k + 1);
+            let (pb, pt) = match spec.parent {
+                None => (None, Pose::identity()),
+                Some(p) if p < k => at[p].clone(),
+                Some(_) => return Err(Error::model(field("parent"), "must name a link that comes before this one")),
+            };
+            if spec.joint.kind == JointKind::Fixed {
+                // welded: its frame is its parent's at pt · X_J, its mass goes there too
+                let x = pt.then(&spec.joint.pre.then(&spec.joint.post));
+                let placed = spec.link.placed(&x);
+                match pb {
+                    Some(b) => links[b].merge(&placed),
+                    None => base.merge(&placed),
+                }
+                welded.push(Frame { name: spec.link.name.clone(), body: pb, placement: x });
+                at.push((pb, x));
+            } else {
+                if !(spec.link.mass > 0.0 && spec.link.mass.is_finite()) {
+                    return Err(Error::model(field("mass"), format!("must be positive, got {}", spec.link.mass)));
+                }
+                at.push((Some(joints.len()), Pose::identity()));
+                joints.push(spec.joint.placed_after(&pt));
+                links.push(spec.link.clone());
+                parents.push(pb);
             }
         }
+        if joints.is_empty() {
+            return Err(Error::model("link", "a model needs at least one moving joint (every link is fixed)"));
+        }
+        let mut frames: Vec<Frame> = links
+            .iter()
+            .enumerate()
+            .map(|(i, l)| Frame { name: l.name.clone(), body: Some(i), placement: Pose::identity() })
+            .collect();
+        frames.extend(welded);
+        if !frame_specs.iter().any(|f| f.name == "tool") {
+            frame_specs.insert(0, FrameSpec { name: "tool".into(), parent: Some(specs.len() - 1), placement: Pose::identity() });
+        }
+        for (k, f) in frame_specs.iter().enumerate() {
+            let field = if f.name == "tool" { "tool".to_string() } else { format!("frame[{}]", k + 1) };
+            if frames.iter().any(|o| o.name == f.name) {
+                return Err(Error::model(format!("{field}.name"), format!("{:?} is already the name of a link or frame", f.name)));
+            }
+            let (body, t) = match f.parent {
+                None => (None, Pose::identity()),
+                Some(p) if p < specs.len() => at[p].clone(),
+                Some(_) => return Err(Error::model(format!("{field}.parent"), "no such link")),
+            };
+            frames.push(Frame { name: f.name.clone(), body, placement: t.then(&f.placement) });
+        }
+        let tool = frames.iter().position(|f| f.name == "tool").expect("a tool frame was added");
+        let (payload, payload_frame) = match payload {
+            None => (None, tool),
+            Some((p, frame)) => match frames.iter().position(|f| f.name == frame) {
+                Some(k) => (Some(p), k),
+                None => return Err(Error::model("payload.frame", format!("no frame is called {frame:?}"))),
+            },
+        };
+        let chain = parents.iter().enumerate().all(|(i, p)| *p == i.checked_sub(1));
         let mut m = Model {
             name: name.into(),
             joints,
             links,
+            parents,
+            frames,
             tool,
             payload,
+            payload_frame,
+            base,
             gravity,
             fluid,
             bodies: vec![],
+            base_net: (0.0, Vec3::zeros()),
             drag_pack: DragPack::default(),
+            chain,
             warnings: vec![],
         };
         m.derive();
@@ -584,6 +362,27 @@ impl Model {
         self.joints.len()
     }
 
+    /// Number of position coordinates (equal to [`nv`](Self::nv) while every joint has one
+    /// degree of freedom).
+    #[inline]
+    pub fn nq(&self) -> usize {
+        self.joints.iter().map(|j| j.kind.nq()).sum()
+    }
+
+    /// The index of the frame called `name`, or an error that names the nearest ones.
+    pub fn frame(&self, name: &str) -> Result<usize> {
+        self.frames.iter().position(|f| f.name == name).ok_or_else(|| {
+            let names: Vec<&str> = self.frames.iter().map(|f| f.name.as_str()).collect();
+            Error::value("frame", format!("no frame is called {name:?} (frames: {})", names.join(", ")))
+        })
+    }
+
+    /// The body whose joint is the nearest moving one at or above frame `k` (`None`: the
+    /// frame is on the base).
+    pub fn frame_body(&self, k: usize) -> Option<usize> {
+        self.frames[k].body
+    }
+
     /// A copy of this arm in another fluid (`None`: vacuum/air).
     pub fn with_fluid(&self, fluid: Option<Fluid>) -> Model {
         let mut m = self.clone();
@@ -592,7 +391,7 @@ impl Model {
         m
     }
 
-    /// A copy with a different payload.
+    /// A copy with a different payload, held at the same frame.
     pub fn with_payload(&self, payload: Option<Payload>) -> Model {
         let mut m = self.clone();
         m.payload = payload;
@@ -602,137 +401,68 @@ impl Model {
 
     /// Recompute what is derived from the links, payload and fluid.
     fn derive(&mut self) {
-        self.bodies = self.body_dynamics();
-        self.drag_pack = DragPack::new(&self.links, self.fluid.map_or(0.0, |f| f.density));
-    }
-
-    fn body_dynamics(&self) -> Vec<BodyDynamics> {
-        let n = self.nv();
         let rho = self.fluid.map_or(0.0, |f| f.density);
-        (0..n)
-            .map(|i| {
-                let link = &self.links[i];
-                let rigid = rigid_inertia(link.mass, &link.com, &link.inertia);
-                let mut rigid_body = RigidInertia::new(link.mass, &link.com, &link.inertia);
-                let mut added = Mat6::zeros();
-                if rho > 0.0 {
-                    for c in &link.cylinders {
-                        added += cylinder_added_mass(c, rho);
-                    }
-                }
-                let (mut payload, mut payload_weight, mut payload_buoyancy) =
-                    (Mat6::zeros(), (0.0, Vec3::zeros()), (0.0, Vec3::zeros()));
-                if let (true, Some(p)) = (i == n - 1, &self.payload) {
-                    // payload inertia about its centre, expressed in body axes, at the body point
-                    let r = self.tool.r;
-                    let c_body = self.tool.apply(&p.com);
-                    let i_body = r * p.inertia * r.transpose();
-                    payload = rigid_inertia(p.mass, &c_body, &i_body);
-                    rigid_body = rigid_body + RigidInertia::new(p.mass, &c_body, &i_body);
-                    payload_weight = (p.mass, p.mass * c_body);
-                    let b_body = self.tool.apply(&p.cob);
-                    payload_buoyancy = (rho * p.volume, rho * p.volume * b_body);
-                }
-                let weight = (link.mass, link.mass * link.com);
-                let buoyancy = (rho * link.volume, rho * link.volume * link.cob);
-                let net = (
-                    weight.0 + payload_weight.0 - buoyancy.0 - payload_buoyancy.0,
-                    weight.1 + payload_weight.1 - buoyancy.1 - payload_buoyancy.1,
-                );
-                BodyDynamics {
-                    rigid,
-                    payload,
-                    added,
-                    rigid_body,
-                    wet: added != Mat6::zeros(),
-                    inertia: rigid + payload + added,
-                    weight,
-                    payload_weight,
-                    buoyancy,
-                    payload_buoyancy,
-                    net,
-                }
-            })
-            .collect()
+        let frame = &self.frames[self.payload_frame];
+        // the payload in its body's frame: (mass, com, inertia about com, ρV, cob)
+        let held = self.payload.as_ref().map(|p| {
+            let x = &frame.placement;
+            let r = x.rotation();
+            (p.mass, x.point(&p.com), r * p.inertia * r.transpose(), rho * p.volume, x.point(&p.cob))
+        });
+        let on = |b: Option<usize>| if frame.body == b { held } else { None };
+        self.bodies = (0..self.nv()).map(|i| body_dynamics(&self.links[i], on(Some(i)), rho)).collect();
+        // the base's welded links and a payload held there: a static load
+        let mut net = (self.base.mass - rho * self.base.volume, self.base.mass * self.base.com - rho * self.base.volume * self.base.cob);
+        if let Some((m, c, _, rv, b)) = on(None) {
+            net = (net.0 + m - rv, net.1 + m * c - rv * b);
+        }
+        self.base_net = net;
+        let cylinders: Vec<(usize, Cylinder)> =
+            self.links.iter().enumerate().flat_map(|(i, l)| l.cylinders.iter().map(move |c| (i, *c))).collect();
+        self.drag_pack = DragPack::new(&cylinders, self.fluid.as_ref());
     }
 }
 
-/// Gravity wrench `[h × g; m g]` of a mass `m` with first moment `h = m c`, body coordinates.
-#[inline]
-pub fn weight_wrench((m, h): (f64, Vec3), g: &Vec3) -> Vec6 {
-    join(&h.cross(g), &(m * g))
-}
-
-/// Per-thread workspace: everything the algorithms compute. Each field says who fills it.
-#[derive(Clone, Debug)]
-pub struct Data {
-    /// `X_i`: body `i` in its parent, at `q` (kinematics).
-    pub x: Vec<Pose>,
-    /// Body `i` in the base frame (kinematics).
-    pub o: Vec<Pose>,
-    /// Spatial velocity of body `i`, body coordinates (rnea, aba).
-    pub v: Vec<Vec6>,
-    /// Spatial acceleration of body `i`, body coordinates (rnea, aba).
-    pub a: Vec<Vec6>,
-    /// Spatial force transmitted from body `i - 1` to body `i` through joint `i`, body `i`
-    /// coordinates (rnea).
-    pub f: Vec<Vec6>,
-    /// Gravitational acceleration in body `i` coordinates (rnea, aba).
-    pub g: Vec<Vec3>,
-    /// The fluid's velocity (the current) in body `i` coordinates, as a spatial motion
-    /// `[0; u_c]` (rnea, aba).
-    pub c: Vec<Vec6>,
-    /// Joint torques/forces (rnea).
-    pub tau: DVector<f64>,
-    /// Force the base applies to body 0 through joint 1, base coordinates (rnea).
-    pub f_base: Vec6,
-    /// Joint-space mass matrix, added mass included (crba).
-    pub m: DMatrix<f64>,
-    /// Composite (crba) or articulated (aba) inertia of the subtree at body `i`.
-    pub ic: Vec<Mat6>,
-    /// Articulated bias force (aba).
-    pub pa: Vec<Vec6>,
-    /// `U_i = I^A_i S_i` (aba).
-    pub u: Vec<Vec6>,
-    /// `D_i = S_iᵀ U_i` (aba).
-    pub d: Vec<f64>,
-    /// `u_i = τ_i - S_iᵀ p^A_i` (aba).
-    pub uu: Vec<f64>,
-    /// Velocity-product acceleration `v_i ×m S_i q̇_i` (aba).
-    pub cv: Vec<Vec6>,
-    /// Joint accelerations (aba).
-    pub qdd: DVector<f64>,
-    /// The recursions' own workspaces (rnea, aba).
-    pub(crate) work: crate::algo::rnea::RneaWork<f64>,
-    pub(crate) aba: crate::algo::aba::AbaWork<f64>,
-    pub(crate) crba: crate::algo::crba::CrbaWork<f64>,
-}
-
-impl Data {
-    /// A workspace sized for `model`.
-    pub fn new(model: &Model) -> Data {
-        let n = model.nv();
-        Data {
-            x: vec![Pose::identity(); n],
-            o: vec![Pose::identity(); n],
-            v: vec![Vec6::zeros(); n],
-            a: vec![Vec6::zeros(); n],
-            f: vec![Vec6::zeros(); n],
-            g: vec![Vec3::zeros(); n],
-            c: vec![Vec6::zeros(); n],
-            tau: DVector::zeros(n),
-            f_base: Vec6::zeros(),
-            m: DMatrix::zeros(n, n),
-            ic: vec![Mat6::zeros(); n],
-            pa: vec![Vec6::zeros(); n],
-            u: vec![Vec6::zeros(); n],
-            d: vec![0.0; n],
-            uu: vec![0.0; n],
-            cv: vec![Vec6::zeros(); n],
-            qdd: DVector::zeros(n),
-            work: crate::algo::rnea::RneaWork::new(n),
-            aba: crate::algo::aba::AbaWork::new(n),
-            crba: crate::algo::crba::CrbaWork::new(n),
+/// What body `i` contributes: its link, the payload if it holds it (`(m, c, I_c, ρV, b)` in
+/// body coordinates), and the fluid of density `rho` it displaces and entrains.
+fn body_dynamics(link: &Link, payload: Option<(f64, Vec3, Mat3, f64, Vec3)>, rho: f64) -> BodyDynamics {
+    let rigid = rigid_inertia(link.mass, &link.com, &link.inertia);
+    let link_rigid = RigidInertia::new(link.mass, &link.com, &link.inertia);
+    let mut added = Mat6::zeros();
+    if rho > 0.0 {
+        for c in &link.cylinders {
+            added += cylinder_added_mass(c, rho);
         }
+    }
+    let (mut payload_m, mut payload_rigid, mut payload_weight, mut payload_buoyancy) =
+        (Mat6::zeros(), RigidInertia::default(), (0.0, Vec3::zeros()), (0.0, Vec3::zeros()));
+    if let Some((m, c, i, rv, b)) = payload {
+        payload_m = rigid_inertia(m, &c, &i);
+        payload_rigid = RigidInertia::new(m, &c, &i);
+        payload_weight = (m, m * c);
+        payload_buoyancy = (rv, rv * b);
+    }
+    let weight = (link.mass, link.mass * link.com);
+    let buoyancy = (rho * link.volume, rho * link.volume * link.cob);
+    let net = (
+        weight.0 + payload_weight.0 - buoyancy.0 - payload_buoyancy.0,
+        weight.1 + payload_weight.1 - buoyancy.1 - payload_buoyancy.1,
+    );
+    let inertia = rigid + payload_m + added;
+    BodyDynamics {
+        rigid,
+        payload: payload_m,
+        added,
+        link_rigid,
+        payload_rigid,
+        rigid_body: if payload.is_some() { link_rigid + payload_rigid } else { link_rigid },
+        wet: added != Mat6::zeros(),
+        inertia,
+        inertia_sym: Sym6::from_mat6(&inertia),
+        weight,
+        payload_weight,
+        buoyancy,
+        payload_buoyancy,
+        net,
     }
 }

@@ -4,7 +4,9 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::hydro::{Cylinder, DragCoefficient, Fluid};
 use crate::io::load_builtin;
-use crate::model::{Data, Joint, JointKind, Link, Model, Payload};
+use crate::algo::Data;
+use crate::joint::{Joint, JointKind};
+use crate::model::{Link, Model, Payload};
 use crate::spatial::{Mat3, Pose, Vec3, Vec6};
 use crate::{
     base_wrench, bias, drag, forward_dynamics, forward_kinematics, gravity, inverse_dynamics, jacobian, mass_matrix,
@@ -34,7 +36,7 @@ impl Lcg {
     fn inertia(&mut self) -> Mat3 {
         let (a, b) = (self.uniform(0.01, 0.1), self.uniform(0.01, 0.1));
         let c = self.uniform((a - b).abs() + 0.001, a + b);
-        let r = Pose::rot_axis(&self.vec3(1.0).normalize(), self.uniform(0.0, 3.0)).r;
+        let r = Pose::rot_axis(&self.vec3(1.0).normalize(), self.uniform(0.0, 3.0)).rotation();
         r * Mat3::from_diagonal(&Vec3::new(a, b, c)) * r.transpose()
     }
 }
@@ -161,7 +163,7 @@ fn energy(arm: &Model, data: &mut Data, q: &[f64], qd: &[f64]) -> f64 {
             let (mn, h) = arm.bodies[i].net;
             let o = data.o[i];
             // U = -g · (m x_com) in the base frame, with net mass and first moment
-            -arm.gravity.dot(&(mn * o.p + o.r * h))
+            -arm.gravity.dot(&(mn * o.origin() + o.rotation() * h))
         })
         .sum();
     kinetic + potential
@@ -345,10 +347,10 @@ fn jacobian_matches_finite_differences_of_the_tool_pose() {
         qm[k] -= h;
         let tp = forward_kinematics(&arm, &mut data, &qp).unwrap();
         let tm = forward_kinematics(&arm, &mut data, &qm).unwrap();
-        let dp = (tp.p - tm.p) / (2.0 * h);
+        let dp = (tp.origin() - tm.origin()) / (2.0 * h);
         // ω× = Ṙ Rᵀ
         let t0 = forward_kinematics(&arm, &mut data, &q).unwrap();
-        let w = (tp.r - tm.r) / (2.0 * h) * t0.r.transpose();
+        let w = (tp.rotation() - tm.rotation()) / (2.0 * h) * t0.rotation().transpose();
         let wv = Vec3::new(w[(2, 1)], w[(0, 2)], w[(1, 0)]);
         for r in 0..3 {
             assert!((j[(r, k)] - wv[r]).abs() < 1e-7, "ω column {k}");
@@ -373,7 +375,7 @@ fn base_wrench_at_rest_is_the_net_weight() {
         let (m, h) = arm.bodies[i].net;
         let o = data.o[i];
         force += m * arm.gravity;
-        moment += (m * o.p + o.r * h).cross(&arm.gravity);
+        moment += (m * o.origin() + o.rotation() * h).cross(&arm.gravity);
     }
     let want = Vec6::new(moment[0], moment[1], moment[2], force[0], force[1], force[2]);
     assert!((w - want).norm() < 1e-10 * want.norm(), "{w:?} vs {want:?}");
@@ -460,8 +462,8 @@ fn external_wrenches_enter_as_forces_on_the_bodies() {
     let f_world = Vec3::new(1.0, -2.0, 0.5);
     // the same force on the last body, in its coordinates, about its origin
     let o = data.o[4];
-    let p_tool_body = arm.tool.p;
-    let f_body = o.r.transpose() * f_world;
+    let p_tool_body = arm.frames[arm.tool].placement.origin();
+    let f_body = o.rotation().transpose() * f_world;
     let mut fext = vec![Vec6::zeros(); 5];
     let n = p_tool_body.cross(&f_body);
     fext[4] = Vec6::new(n[0], n[1], n[2], f_body[0], f_body[1], f_body[2]);
@@ -474,7 +476,8 @@ fn external_wrenches_enter_as_forces_on_the_bodies() {
 
 #[test]
 fn lane_batches_match_one_state_at_a_time() {
-    use crate::algo::lanes::{rnea_batch, Width};
+    use crate::algo::batch::rnea_batch;
+    use crate::simd::dispatch::Width;
     let mut rng = Lcg(2024);
     let seed = load_builtin("lin2010").unwrap();
     let mut arms = vec![seed.clone(), seed.with_fluid(None)];
@@ -522,7 +525,7 @@ fn lane_batches_match_one_state_at_a_time() {
 
 #[test]
 fn lane_batches_check_their_inputs() {
-    use crate::algo::lanes::rnea_batch;
+    use crate::algo::batch::rnea_batch;
     let arm = load_builtin("lin2010").unwrap();
     let mut q = vec![0.1; 12];
     let z = vec![0.0; 12];
@@ -538,7 +541,7 @@ fn lane_batches_check_their_inputs() {
 fn dh_steps_equal_the_general_placement() {
     // a D-H row's elementary steps (motion, force, gravity and inertia transforms) against the
     // same joint's placement as a pose
-    use crate::lanes::spatial::{Sym6, S6, V3};
+    use crate::spatial::{Sym6, S6, V3};
     let mut rng = Lcg(77);
     for k in 0..200 {
         let (a, alpha, d, theta) = (rng.uniform(-0.4, 0.4), rng.uniform(-3.0, 3.0), rng.uniform(-0.3, 0.3), rng.next());
@@ -550,7 +553,8 @@ fn dh_steps_equal_the_general_placement() {
         let q = rng.uniform(-4.0, 4.0);
         let x = joint.xf_t(q);
         let pose = joint.pose_t(&x);
-        assert!((Pose::from(pose).to_matrix() - joint.placement(q).to_matrix()).norm() < 1e-14);
+        let (pm, jm) = (pose.to_matrix(), joint.placement(q).to_matrix());
+        assert!((0..16).all(|k| (pm[k / 4][k % 4] - jm[k / 4][k % 4]).abs() < 1e-14));
         let m = S6::from(Vec6::from_fn(|_, _| rng.next()));
         let close6 = |p: &S6<f64>, q: &S6<f64>| (Vec6::from(*p) - Vec6::from(*q)).norm() < 1e-13;
         assert!(close6(&joint.to_child_t(&x, &m), &pose.motion_to_child(&m)));

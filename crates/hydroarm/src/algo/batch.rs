@@ -1,19 +1,45 @@
-//! Many states at once, in parallel over rayon, one [`Data`] per worker.
+//! Many states at once: in SIMD lanes (RNEA's parts, a state per lane) and in parallel over
+//! rayon, one [`Data`] per worker.
 //!
-//! Arrays are row-major `(N, n)` slices; `out` is `(N, m)`. Sizes are checked here, once;
-//! values are checked per row by the algorithm's own public function.
+//! Arrays are row-major `(N, n)` slices; `out` is `(N, m)`. Sizes are checked here, once.
+//! For the lane kernels, rows are taken `W` at a time and transposed into lane vectors
+//! (structure of arrays); the last group of a batch is padded with copies of its last row.
+//! The lane width is [`Width::best`] unless the caller names one; each width is one function
+//! compiled with its target features, into which the whole recursion is inlined.
 
 use rayon::prelude::*;
 
+use super::forces::Terms;
+use super::rnea::rnea_t;
+use super::Data;
 use crate::error::{Error, Result};
-use crate::model::{Data, Model};
+use crate::model::Model;
+use crate::simd::dispatch::Width;
+use crate::simd::{F64x2, F64x4, F64x8, Real};
 
 /// Rows handed to a worker at a time.
 const BLOCK_ROWS: usize = 512;
 
+/// Run `run(block_index, block_rows, out_block)` over `out` (`rows` rows of `m` values) in
+/// blocks of [`BLOCK_ROWS`]: on the calling thread when there is one thread or one block
+/// (handing the work to a pool thread that has been idle, and may wake on another core,
+/// costs more than it gives), else in parallel.
+fn blocks<F>(rows: usize, m: usize, out: &mut [f64], run: F) -> Result<()>
+where
+    F: Fn(usize, usize, &mut [f64]) -> Result<()> + Sync,
+{
+    let threads = rayon::current_num_threads();
+    if threads == 1 || rows <= BLOCK_ROWS {
+        return out.chunks_mut(m * BLOCK_ROWS).enumerate().try_for_each(|(b, o)| run(b, BLOCK_ROWS, o));
+    }
+    let block = BLOCK_ROWS.min(rows.div_ceil(threads).max(1));
+    out.par_chunks_mut(m * block).enumerate().try_for_each(|(b, o)| run(b, block, o))
+}
+
 /// Apply `f(data, row_k_of_each_input, out_row)` to every row, in parallel.
 ///
-/// `inputs` are `(N, n_in)` arrays with the same `N`; `out` is `(N, m)`.
+/// `inputs` are `(N, n_in)` arrays with the same `N`; `out` is `(N, m)`. Values are checked
+/// per row by the algorithm's own public function, and its errors name the row (`q[k]`).
 pub fn for_each_row<'a, F>(model: &Model, inputs: &[(&str, &'a [f64], usize)], out: &mut [f64], m: usize, f: F) -> Result<()>
 where
     F: Fn(&mut Data, &[&[f64]], &mut [f64]) -> Result<()> + Sync,
@@ -33,29 +59,133 @@ where
     if m == 0 {
         return Ok(());
     }
-    // rows go to the workers in blocks, each block through one workspace
-    let threads = rayon::current_num_threads();
-    let block = BLOCK_ROWS.min(rows.div_ceil(threads).max(1));
-    let run = |data: &mut Data, rows_k: &mut Vec<&'a [f64]>, b: usize, out_block: &mut [f64]| {
+    // each block through one workspace
+    blocks(rows, m, out, |b, block, out_block| {
+        let (mut data, mut rows_k) = (Data::new(model), Vec::with_capacity(inputs.len()));
         for (r, out_k) in out_block.chunks_mut(m).enumerate() {
             let k = b * block + r;
             rows_k.clear();
             rows_k.extend(inputs.iter().map(|(_, x, w)| &x[k * w..(k + 1) * w]));
-            f(data, rows_k, out_k).map_err(|e| match e {
+            f(&mut data, &rows_k, out_k).map_err(|e| match e {
                 Error::Value { arg, message } => Error::Value { arg: format!("{arg}[{k}]"), message },
                 other => other,
             })?;
         }
         Ok(())
-    };
-    if threads == 1 || rows <= block {
-        // on the calling thread: handing the work to a pool thread that has been idle (and
-        // may wake on another core) costs more than it gives
-        let (mut data, mut rows_k) = (Data::new(model), Vec::with_capacity(inputs.len()));
-        return out.chunks_mut(m * block).enumerate().try_for_each(|(b, o)| run(&mut data, &mut rows_k, b, o));
+    })
+}
+
+/// Check a batch's inputs: `(N, n)` each, all finite; returns `N`. Errors name the row as
+/// the per-state functions do (`q[k]`).
+fn check_batch(model: &Model, inputs: &[(&str, &[f64])], out: &[f64]) -> Result<usize> {
+    let n = model.nv();
+    let rows = inputs.first().map_or(0, |(_, x)| x.len() / n);
+    for (name, x) in inputs {
+        if x.len() != rows * n {
+            return Err(Error::shape(*name, format!("({rows}, {n})"), format!("{} values", x.len())));
+        }
+        if !super::all_finite(x) {
+            let at = x.iter().position(|v| !v.is_finite()).unwrap_or(0);
+            let (k, j) = (at / n, at % n);
+            return Err(Error::value(format!("{name}[{k}]"), format!("entry {j} is not finite ({})", x[at])));
+        }
     }
-    out.par_chunks_mut(m * block).enumerate().try_for_each_init(
-        || (Data::new(model), Vec::with_capacity(inputs.len())),
-        |(data, rows_k), (b, out_block)| run(data, rows_k, b, out_block),
-    )
+    if out.len() != rows * n {
+        return Err(Error::shape("out", format!("({rows}, {n})"), format!("{} values", out.len())));
+    }
+    Ok(rows)
+}
+
+/// RNEA on the rows of one block, `T::LANES` at a time.
+#[inline(always)]
+fn rnea_block<T: Real>(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: Terms, out: &mut [f64]) {
+    let n = model.nv();
+    let w = T::LANES;
+    let rows = out.len() / n;
+    let mut data = Data::<T>::new(model);
+    let (mut lq, mut lqd, mut lqdd) = (vec![T::zero(); n], vec![T::zero(); n], vec![T::zero(); n]);
+    let mut pad = (vec![0.0; w * n], vec![0.0; w * n], vec![0.0; w * n]);
+    for r0 in (0..rows).step_by(w) {
+        let full = r0 + w <= rows;
+        let span = r0 * n..(r0 + w).min(rows) * n;
+        let (gq, gqd, gqdd) = if full {
+            (&q[span.clone()], &qd[span.clone()], &qdd[span])
+        } else {
+            // the last group: its rows, then copies of its last row
+            for (src, dst) in [(q, &mut pad.0), (qd, &mut pad.1), (qdd, &mut pad.2)] {
+                for k in 0..w {
+                    let r = (r0 + k).min(rows - 1);
+                    dst[k * n..(k + 1) * n].copy_from_slice(&src[r * n..(r + 1) * n]);
+                }
+            }
+            (&pad.0[..], &pad.1[..], &pad.2[..])
+        };
+        // lane k holds row r0 + k
+        for j in 0..n {
+            // SAFETY: each group slice holds w rows of n values, and k < w, j < n.
+            unsafe {
+                lq[j] = T::from_fn(|k| *gq.get_unchecked(k * n + j));
+                lqd[j] = T::from_fn(|k| *gqd.get_unchecked(k * n + j));
+                lqdd[j] = T::from_fn(|k| *gqdd.get_unchecked(k * n + j));
+            }
+        }
+        rnea_t::<T, true>(model, &mut data, &lq, &lqd, &lqdd, |_| None, terms);
+        let out = &mut out[r0 * n..(r0 + w).min(rows) * n];
+        for (k, row) in out.chunks_exact_mut(n).enumerate() {
+            for (o, t) in row.iter_mut().zip(&data.tau) {
+                *o = t.lane(k);
+            }
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+unsafe fn rnea_block_w8(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: Terms, out: &mut [f64]) {
+    rnea_block::<F64x8>(model, q, qd, qdd, terms, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn rnea_block_w4(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: Terms, out: &mut [f64]) {
+    rnea_block::<F64x4>(model, q, qd, qdd, terms, out)
+}
+
+/// RNEA of the parts selected by `terms` (no external wrenches) on `N` states: `q`, `qd`,
+/// `qdd` and `out` are `(N, n)` row-major, in parallel over rayon, `width` lanes at a time
+/// (`None`: the widest this CPU runs; a width it does not run is an error).
+pub fn rnea_batch(
+    model: &Model,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    terms: Terms,
+    out: &mut [f64],
+    width: Option<Width>,
+) -> Result<()> {
+    let rows = check_batch(model, &[("q", q), ("qd", qd), ("qdd", qdd)], out)?;
+    let width = width.unwrap_or_else(Width::best);
+    if width.lanes() > Width::widest().lanes() {
+        return Err(Error::value("width", format!("this CPU does not run {} lanes", width.lanes())));
+    }
+    let n = model.nv();
+    if rows == 0 {
+        return Ok(());
+    }
+    blocks(rows, n, out, |b, block, out| {
+        let span = b * block * n..b * block * n + out.len();
+        let (q, qd, qdd) = (&q[span.clone()], &qd[span.clone()], &qdd[span]);
+        match width {
+            Width::W1 => rnea_block::<f64>(model, q, qd, qdd, terms, out),
+            Width::W2 => rnea_block::<F64x2>(model, q, qd, qdd, terms, out),
+            // SAFETY: `width` is at most `Width::widest()`, which checked the CPU features.
+            #[cfg(target_arch = "x86_64")]
+            Width::W4 => unsafe { rnea_block_w4(model, q, qd, qdd, terms, out) },
+            #[cfg(target_arch = "x86_64")]
+            Width::W8 => unsafe { rnea_block_w8(model, q, qd, qdd, terms, out) },
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => unreachable!("only x86-64 has wider lanes"),
+        }
+        Ok(())
+    })
 }

@@ -1,71 +1,61 @@
-//! Composite-rigid-body algorithm: the joint-space mass matrix `D'(q)`, added mass included.
+//! Composite-rigid-body algorithm on a tree: the joint-space mass matrix `D'(q)`, added mass
+//! included, with its branch-induced sparsity (`D'_ij = 0` unless one of `i, j` supports the
+//! other).
 
 use nalgebra::DMatrix;
 
-use super::check_len;
+use super::{check_len, Data};
 use crate::error::Result;
-use crate::lanes::spatial::{Sym6, M3};
-use crate::lanes::Real;
-use crate::model::{Data, Model, Xf};
+use crate::model::Model;
+use crate::simd::Real;
+use crate::spatial::Sym6;
 
-/// Workspace of [`crba_t`], `n` entries each.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct CrbaWork<T> {
-    /// Each body's placement in its parent.
-    x: Vec<Xf<T>>,
-    /// Composite inertia `I^c_i` of the subtree at body `i`.
-    ic: Vec<Sym6<T>>,
-}
-
-impl<T: Real> CrbaWork<T> {
-    /// A workspace for `n` bodies.
-    pub(crate) fn new(n: usize) -> Self {
-        let z = M3([[T::zero(); 3]; 3]);
-        CrbaWork { x: vec![Xf::Rz(T::zero(), T::zero()); n], ic: vec![Sym6 { a: z, b: z, c: z }; n] }
-    }
-}
-
-/// The composite-rigid-body algorithm over any [`Real`]: `m[i][j] = D'_ij`, row by row.
+/// The composite-rigid-body algorithm over any [`Real`]: `data.m` (row-major) and
+/// `data.xf, ycrb`.
 #[inline(always)]
-pub(crate) fn crba_t<T: Real>(model: &Model, q: &[T], w: &mut CrbaWork<T>, m: &mut [T]) {
+pub(crate) fn crba_t<T: Real>(model: &Model, data: &mut Data<T>, q: &[T]) {
     let n = model.nv();
     for (i, (joint, body)) in model.joints.iter().zip(&model.bodies).enumerate() {
-        w.x[i] = joint.xf_t(q[i]);
-        w.ic[i] = Sym6::splat(&body.inertia);
+        data.xf[i] = joint.xf_t(q[i]);
+        data.ycrb[i] = Sym6::splat_c(&body.inertia_sym);
+    }
+    if !model.chain {
+        // entries between bodies on different branches stay zero
+        data.m.iter_mut().for_each(|m| *m = T::zero());
     }
     for i in (0..n).rev() {
-        // F = I^c_i S_i ;  M_ii = S_iᵀ F ;  M_ji = S_jᵀ (X_{j+1}ᵀ ⋯ X_iᵀ F) for j < i
+        // F = I^c_i S_i ;  M_ii = S_iᵀ F
         let joint = &model.joints[i];
-        let mut f = joint.inertia_times_s_t(&w.ic[i]);
-        m[i * n + i] = joint.project_t(&f);
-        for j in (0..i).rev() {
-            f = model.joints[j + 1].to_parent_t(&w.x[j + 1], &f);
+        let mut f = joint.inertia_times_s_t(&data.ycrb[i]);
+        data.m[i * n + i] = joint.project_t(&f);
+        // F = X_jᵀ F, j = λ(j) ;  M_ij = M_ji = S_jᵀ F, up the support of i
+        let mut j = i;
+        while let Some(p) = model.parents[j] {
+            f = model.joints[j].to_parent_t(&data.xf[j], &f);
+            j = p;
             let mij = model.joints[j].project_t(&f);
-            m[i * n + j] = mij;
-            m[j * n + i] = mij;
+            data.m[i * n + j] = mij;
+            data.m[j * n + i] = mij;
         }
-        // I^c_{i-1} += X_iᵀ I^c_i X_i
-        if i > 0 {
-            w.ic[i - 1] = w.ic[i - 1].add(&joint.inertia_to_parent_t(&w.x[i], &w.ic[i]));
+        // I^c_λ(i) += X_iᵀ I^c_i X_i
+        if let Some(p) = model.parents[i] {
+            let ic = joint.inertia_to_parent_t(&data.xf[i], &data.ycrb[i]);
+            data.ycrb[p] = data.ycrb[p].add(&ic);
         }
     }
 }
 
-/// CRBA without size checks; fills `data.x, ic, m`.
+/// CRBA without size checks, for one state.
 pub(crate) fn crba_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
-    let n = model.nv();
-    // D' is symmetric: the row-major slice of `crba_t` is the column-major matrix
-    crba_t(model, q, &mut data.crba, data.m.as_mut_slice());
-    for i in 0..n {
-        data.x[i] = model.joints[i].pose_t(&data.crba.x[i]).into();
-        data.ic[i] = data.crba.ic[i].lane(0);
-    }
+    crba_t(model, data, q);
 }
 
 /// The joint-space mass matrix `D'(q)` (rigid links, payload and added mass), symmetric
-/// positive definite. Fills `data.m`.
-pub fn mass_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DMatrix<f64>> {
-    check_len("q", q, model.nv())?;
+/// positive definite. Fills `data.m`, `data.ycrb`.
+pub fn mass_matrix(model: &Model, data: &mut Data, q: &[f64]) -> Result<DMatrix<f64>> {
+    let n = model.nv();
+    check_len("q", q, n)?;
     crba_unchecked(model, data, q);
-    Ok(&data.m)
+    // D' is symmetric: the row-major slice is the column-major matrix
+    Ok(DMatrix::from_column_slice(n, n, &data.m))
 }

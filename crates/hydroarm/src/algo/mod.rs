@@ -1,13 +1,17 @@
-//! Algorithms: free functions over a [`Model`](crate::Model) and a [`Data`](crate::Data).
+//! Algorithms: free functions over a [`Model`](crate::Model) and a [`Data`] workspace, in
+//! pipeline order — kinematics, the body forces ([`forces`]: weight, buoyancy, added-mass
+//! velocity terms, drag), RNEA, CRBA, ABA, the torque breakdown, and batches of states.
 //!
 //! Each public function checks the sizes of its arguments once and then runs unchecked loops.
-//! All are in body coordinates with `[angular; linear]` spatial vectors (`docs/notation.md`).
+//! All are in body coordinates with `[angular; linear]` spatial vectors (`docs/notation.md`),
+//! and loop over the tree's parent array.
 
 pub mod aba;
 pub mod batch;
 pub mod crba;
+pub mod data;
+pub mod forces;
 pub mod kinematics;
-pub mod lanes;
 pub mod rnea;
 pub mod terms;
 
@@ -15,8 +19,10 @@ use crate::error::{Error, Result};
 
 pub use aba::forward_dynamics;
 pub use crba::mass_matrix;
-pub use kinematics::{forward_kinematics, jacobian, tool_pose};
-pub use rnea::{base_wrench, bias, drag, gravity, inverse_dynamics, rnea, Terms};
+pub use data::Data;
+pub use forces::{Terms, BIAS, DRAG, GRAVITY};
+pub use kinematics::{forward_kinematics, frame_jacobian, frame_pose, jacobian, tool_pose};
+pub use rnea::{base_wrench, bias, drag, gravity, inverse_dynamics, rnea};
 pub use terms::{torque_terms, TorqueTerms, TERM_NAMES};
 
 /// Check that `x` has `n` entries, all finite.

@@ -1,10 +1,11 @@
 //! The joint torques split into named physical parts that sum to the inverse dynamics.
 
-use super::rnea::{base_current, check_state};
+use super::forces::{base_current, body_parts_t, drag_stage};
+use super::rnea::check_state;
+use super::Data;
 use crate::error::Result;
-use crate::hydro::cylinder_drag;
-use crate::model::{weight_wrench, Data, Model};
-use crate::spatial::{cross_force, cross_motion, join, Vec3, Vec6};
+use crate::model::Model;
+use crate::spatial::{S6, V3};
 
 /// Names of the parts, in the order of [`TorqueTerms::parts`].
 pub const TERM_NAMES: [&str; 7] =
@@ -20,57 +21,71 @@ pub struct TorqueTerms {
     pub parts: [Vec<f64>; 7],
 }
 
-/// Split `τ(q, q̇, q̈)` into the parts of [`TorqueTerms`]. One forward pass computes the body
-/// velocities and the accelerations due to `q̈` alone (`a^q`) and to the velocities alone
-/// (`a^v`, with `a = a^q + a^v`); one backward pass projects each part's body forces.
+/// Split `τ(q, q̇, q̈)` into the parts of [`TERM_NAMES`], written into `out` (`7 × n`, part
+/// by part), without size checks. One forward pass computes the body velocities and the
+/// accelerations due to `q̈` alone (`a^q`) and to the velocities alone (`a^v`, with
+/// `a = a^q + a^v`), and the drag of all bodies at once; one backward pass projects each
+/// part's body forces.
+pub(crate) fn torque_terms_into(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+    let n = model.nv();
+    let g0 = V3::splat(&model.gravity);
+    let u0 = base_current(model).map_or_else(V3::zero, |u| V3::splat(&u));
+    for i in 0..n {
+        let joint = &model.joints[i];
+        // v_i = X v_λ + S q̇ ;  a^q_i = X a^q_λ + S q̈ ;  a^v_i = X a^v_λ + v_i ×m S q̇
+        let x = joint.xf_t(q[i]);
+        let (v, aq, av, g, u) = match model.parents[i] {
+            Some(p) => (
+                joint.to_child_t(&x, &data.v[p]) + joint.motion_t(qd[i]),
+                joint.to_child_t(&x, &data.aq[p]) + joint.motion_t(qdd[i]),
+                joint.to_child_t(&x, &data.av[p]),
+                joint.rot_to_child_t(&x, &data.g[p]),
+                joint.rot_to_child_t(&x, &data.current[p]),
+            ),
+            None => (joint.motion_t(qd[i]), joint.motion_t(qdd[i]), S6::zero(), joint.rot_to_child_t(&x, &g0), joint.rot_to_child_t(&x, &u0)),
+        };
+        let av = av + joint.cross_motion_t(&v, qd[i]);
+        data.xf[i] = x;
+        data.v[i] = v;
+        data.aq[i] = aq;
+        data.av[i] = av;
+        data.g[i] = g;
+        data.current[i] = u;
+        data.vr[i] = S6::new(v.w, v.v - u);
+    }
+    if model.fluid.is_some() {
+        drag_stage(model, data);
+    } else {
+        data.drag.iter_mut().for_each(|d| *d = S6::zero());
+    }
+    for i in 0..n {
+        data.parts[i] = body_parts_t(model, i, &data.v[i], &data.aq[i], &data.av[i], &data.g[i], &data.current[i], &data.drag[i]);
+    }
+    for i in (0..n).rev() {
+        // τ^k_i = S_iᵀ f^k_i ;  f^k_λ(i) += X_iᵀ f^k_i, for each part k
+        let joint = &model.joints[i];
+        let parts = data.parts[i];
+        for (k, f) in parts.iter().enumerate() {
+            out[k * n + i] = joint.project_t(f);
+        }
+        if let Some(p) = model.parents[i] {
+            for (k, f) in parts.iter().enumerate() {
+                let fp = joint.to_parent_t(&data.xf[i], f);
+                data.parts[p][k] += fp;
+            }
+        }
+    }
+}
+
+/// Split `τ(q, q̇, q̈)` into the parts of [`TorqueTerms`].
 pub fn torque_terms(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64]) -> Result<TorqueTerms> {
     check_state(model, q, qd, qdd, None)?;
     let n = model.nv();
-    let mut forces = vec![[Vec6::zeros(); 7]; n];
-    let (mut v, mut aq, mut av) = (Vec6::zeros(), Vec6::zeros(), Vec6::zeros());
-    let (mut g, mut u) = (model.gravity, base_current(model).unwrap_or_default());
-    for i in 0..n {
-        let joint = &model.joints[i];
-        let body = &model.bodies[i];
-        // v_i = X v + S q̇ ;  a^q_i = X a^q + S q̈ ;  a^v_i = X a^v + v_i ×m S q̇
-        let x = joint.placement(q[i]);
-        let vj = joint.s * qd[i];
-        v = x.motion_to_child(&v) + vj;
-        aq = x.motion_to_child(&aq) + joint.s * qdd[i];
-        av = x.motion_to_child(&av) + cross_motion(&v, &vj);
-        g = x.r.tr_mul(&g);
-        u = x.r.tr_mul(&u);
-        let c = join(&Vec3::zeros(), &u);
-        data.x[i] = x;
-        let a = aq + av;
-        let vr = v - c;
-        let f = &mut forces[i];
-        f[0] = body.rigid * aq;
-        f[1] = body.rigid * av + cross_force(&v, &(body.rigid * v));
-        f[2] = -weight_wrench(body.weight, &g);
-        f[3] = weight_wrench(body.buoyancy, &g);
-        f[4] = body.added * (a + cross_motion(&v, &c)) + cross_force(&vr, &(body.added * vr));
-        if let Some(fluid) = &model.fluid {
-            for cyl in &model.links[i].cylinders {
-                f[5] -= cylinder_drag(cyl, &vr, fluid.density, fluid.kinematic_viscosity);
-            }
-        }
-        f[6] = body.payload * a + cross_force(&v, &(body.payload * v)) - weight_wrench(body.payload_weight, &g)
-            + weight_wrench(body.payload_buoyancy, &g);
-    }
+    let mut out = vec![0.0; 7 * n];
+    torque_terms_into(model, data, q, qd, qdd, &mut out);
     let mut parts: [Vec<f64>; 7] = Default::default();
-    for p in parts.iter_mut() {
-        *p = vec![0.0; n];
-    }
-    for i in (0..n).rev() {
-        // τ^k_i = S_iᵀ f^k_i ;  f^k_{i-1} += X_iᵀ f^k_i, for each part k
-        for k in 0..7 {
-            parts[k][i] = model.joints[i].s.dot(&forces[i][k]);
-            if i > 0 {
-                let fp = data.x[i].force_to_parent(&forces[i][k]);
-                forces[i - 1][k] += fp;
-            }
-        }
+    for (k, p) in parts.iter_mut().enumerate() {
+        *p = out[k * n..(k + 1) * n].to_vec();
     }
     Ok(TorqueTerms { parts })
 }

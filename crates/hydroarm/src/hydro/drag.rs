@@ -26,10 +26,10 @@
 
 use std::sync::OnceLock;
 
-use super::{dnv_cd_infinite, dnv_length_factor, Cylinder, DragCoefficient};
-use crate::lanes::spatial::{fma, S6, V3};
-use crate::lanes::{F64x4, Pair, Real};
-use crate::spatial::{Vec3, Vec6};
+use super::{dnv_cd_infinite, dnv_length_factor, Cylinder, DragCoefficient, Fluid};
+use crate::simd::dispatch::has_avx2_fma;
+use crate::simd::{F64x4, Pair, Real};
+use crate::spatial::{fma, Vec3, Vec6, S6, V3};
 
 /// `(ρ_min, n)`: `n` Gauss–Legendre nodes integrate to 1e-17 (`(64/15) ρ⁻²ⁿ/(ρ²-1)`) when the
 /// Bernstein parameter of the branch points is at least `ρ_min`; the first row that applies
@@ -259,7 +259,7 @@ fn drag_wrench<T: Real>(g: &CylLanes<T>, ua: T, a: &V3<T>, b: &V3<T>, kd: T, axi
 
 /// [`cylinder_drag`] over any [`Real`]: the same cylinder, a velocity per lane.
 #[inline(always)]
-pub(crate) fn cylinder_drag_t<T: Real>(cyl: &Cylinder, vr: &S6<T>, density: f64, nu: f64) -> S6<T> {
+pub fn cylinder_drag_t<T: Real>(cyl: &Cylinder, vr: &S6<T>, density: f64, nu: f64) -> S6<T> {
     let g = CylLanes::splat(cyl, density);
     let (ua, a, b) = normal_velocity(&g, vr);
     let kd = match cyl.cd {
@@ -277,37 +277,36 @@ pub(crate) fn cylinder_drag_t<T: Real>(cyl: &Cylinder, vr: &S6<T>, density: f64,
 /// Lanes of one [`DragPack`] group.
 type PackLanes = F64x4;
 
-/// A model's cylinders of fixed `Cd`, four at a time, for one state's drag in SIMD lanes
-/// (the cylinders of different bodies side by side), and the others.
+/// A set of cylinders, each fixed in a body, packed for their drag in SIMD lanes: for one
+/// state, the cylinders of fixed `Cd` four at a time (those of different bodies side by
+/// side); for a batch whose lanes are states, two at a time. The kernel sees cylinders and
+/// relative velocities only, never the tree.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub(crate) struct DragPack {
+pub struct DragPack {
     /// Groups of up to four cylinders: each lane's body, the number of lanes in use and
     /// their geometry (unused lanes repeat the last cylinder).
     groups: Vec<([usize; 4], usize, CylLanes<PackLanes>, bool)>,
-    /// `(body, cylinder)` of the cylinders of fixed `Cd`.
-    fixed: Vec<(usize, usize)>,
-    /// `(body, cylinder)` of the cylinders whose `Cd` follows the Reynolds number.
-    single: Vec<(usize, usize)>,
+    /// `(body, cylinder)` of fixed `Cd`.
+    fixed: Vec<(usize, Cylinder)>,
+    /// `(body, cylinder)` whose `Cd` follows the Reynolds number.
+    single: Vec<(usize, Cylinder)>,
+    /// The fluid's density and kinematic viscosity (0 in vacuum: no drag).
+    density: f64,
+    viscosity: f64,
 }
 
 impl DragPack {
-    /// The pack of `links`' cylinders in a fluid of `density`.
-    pub(crate) fn new(links: &[crate::model::Link], density: f64) -> DragPack {
-        let mut fixed = vec![];
-        let mut single = vec![];
-        for (i, link) in links.iter().enumerate() {
-            for (k, cyl) in link.cylinders.iter().enumerate() {
-                match cyl.cd {
-                    DragCoefficient::Fixed(_) => fixed.push((i, k, cyl)),
-                    DragCoefficient::Dnv => single.push((i, k)),
-                }
-            }
-        }
+    /// The pack of `(body, cylinder)` pairs in `fluid` (`None`: vacuum, an empty pack).
+    pub fn new(cylinders: &[(usize, Cylinder)], fluid: Option<&Fluid>) -> DragPack {
+        let Some(fluid) = fluid else { return DragPack::default() };
+        let density = fluid.density;
+        let (fixed, single): (Vec<_>, Vec<_>) =
+            cylinders.iter().copied().partition(|(_, c)| matches!(c.cd, DragCoefficient::Fixed(_)));
         let groups = fixed
             .chunks(4)
             .map(|chunk| {
-                let lane = |k: usize| chunk[k.min(chunk.len() - 1)];
-                let one: [CylLanes<f64>; 4] = std::array::from_fn(|k| CylLanes::splat(lane(k).2, density));
+                let lane = |k: usize| &chunk[k.min(chunk.len() - 1)];
+                let one: [CylLanes<f64>; 4] = std::array::from_fn(|k| CylLanes::splat(&lane(k).1, density));
                 let v3 = |f: &dyn Fn(&CylLanes<f64>) -> V3<f64>| {
                     V3(std::array::from_fn(|c| PackLanes::from_fn(|k| f(&one[k]).0[c])))
                 };
@@ -319,11 +318,88 @@ impl DragPack {
                     kd: PackLanes::from_fn(|k| one[k].kd),
                     kf: PackLanes::from_fn(|k| one[k].kf),
                 };
-                let axial = chunk.iter().any(|(_, _, c)| c.cf != 0.0);
+                let axial = chunk.iter().any(|(_, c)| c.cf != 0.0);
                 (std::array::from_fn(|k| lane(k).0), chunk.len(), geom, axial)
             })
             .collect();
-        DragPack { groups, fixed: fixed.iter().map(|&(i, k, _)| (i, k)).collect(), single }
+        DragPack { groups, fixed, single, density, viscosity: fluid.kinematic_viscosity }
+    }
+
+    /// Whether the pack has no cylinders (or no fluid).
+    pub fn is_empty(&self) -> bool {
+        self.fixed.is_empty() && self.single.is_empty()
+    }
+
+    /// `out[i] = ` the drag wrench on body `i` of a batch whose lanes are states
+    /// (`T::LANES > 1`), given each body's velocity relative to the fluid `vr[i]`: the
+    /// cylinders two at a time, as a [`Pair`] of lane vectors, so that the two chains of
+    /// square roots and divisions overlap.
+    #[inline(always)]
+    pub fn drag_lanes<T: Real>(&self, vr: &[S6<T>], out: &mut [S6<T>]) {
+        let (rho, nu) = (self.density, self.viscosity);
+        for o in out.iter_mut() {
+            *o = S6::zero();
+        }
+        let mut pairs = self.fixed.chunks_exact(2);
+        for two in &mut pairs {
+            let ((i, ca), (j, cb)) = (&two[0], &two[1]);
+            let (ga, gb) = (CylLanes::<T>::splat(ca, rho), CylLanes::<T>::splat(cb, rho));
+            let g = CylLanes {
+                from: V3::pair(&ga.from, &gb.from),
+                e: V3::pair(&ga.e, &gb.e),
+                l: Pair(ga.l, gb.l),
+                inv_l: Pair(ga.inv_l, gb.inv_l),
+                kd: Pair(ga.kd, gb.kd),
+                kf: Pair(ga.kf, gb.kf),
+            };
+            let (ua, a, b) = normal_velocity(&g, &S6::pair(&vr[*i], &vr[*j]));
+            let (da, db) = drag_wrench(&g, ua, &a, &b, g.kd, ca.cf != 0.0 || cb.cf != 0.0).unpair();
+            out[*i] += da;
+            out[*j] += db;
+        }
+        for (i, c) in pairs.remainder().iter().chain(&self.single) {
+            out[*i] += cylinder_drag_t(c, &vr[*i], rho, nu);
+        }
+    }
+
+    /// `out[i] = ` the drag wrench on body `i` of one state, given each body's velocity
+    /// relative to the fluid `vr[i]`: the cylinders of all bodies four at a time in SIMD
+    /// lanes where the CPU has them, else one by one.
+    pub fn drag<T: Real>(&self, vr: &[S6<T>], out: &mut [S6<T>]) {
+        debug_assert_eq!(T::LANES, 1);
+        let (rho, nu) = (self.density, self.viscosity);
+        for o in out.iter_mut() {
+            *o = S6::zero();
+        }
+        if has_avx2_fma() {
+            for (bodies, count, geom, axial) in &self.groups {
+                let mut v = [PackLanes::zero(); 6];
+                for (c, vc) in v.iter_mut().enumerate() {
+                    *vc = PackLanes::from_fn(|k| vr[bodies[k]].get(c).lane(0));
+                }
+                let v = S6::from_array(v);
+                // SAFETY: `has_avx2_fma` checked the CPU features.
+                #[cfg(target_arch = "x86_64")]
+                let d = unsafe { pack_group_avx2(geom, *axial, &v) };
+                #[cfg(not(target_arch = "x86_64"))]
+                let d = pack_group(geom, *axial, &v);
+                let d = d.to_array();
+                for (k, &i) in bodies.iter().enumerate().take(*count) {
+                    let mut o = out[i].to_array();
+                    for (o, dc) in o.iter_mut().zip(&d) {
+                        *o += T::splat(dc.lane(k));
+                    }
+                    out[i] = S6::from_array(o);
+                }
+            }
+        } else {
+            for (i, c) in &self.fixed {
+                out[*i] += cylinder_drag_t(c, &vr[*i], rho, nu);
+            }
+        }
+        for (i, c) in &self.single {
+            out[*i] += cylinder_drag_t(c, &vr[*i], rho, nu);
+        }
     }
 }
 
@@ -340,99 +416,10 @@ unsafe fn pack_group_avx2(geom: &CylLanes<PackLanes>, axial: bool, vr: &S6<PackL
     pack_group(geom, axial, vr)
 }
 
-/// Whether this CPU runs the pack's lanes (AVX2 and FMA).
-fn pack_runs() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        static RUNS: OnceLock<bool> = OnceLock::new();
-        *RUNS.get_or_init(|| std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma"))
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    false
-}
-
-/// `out[i] = ` the drag wrench on body `i` of a batch whose lanes are states
-/// (`T::LANES > 1`), given each body's velocity relative to the fluid `vr[i]`: the cylinders
-/// two at a time, as a [`Pair`] of lane vectors, so that the two chains of square roots and
-/// divisions overlap.
-#[inline(always)]
-pub(crate) fn bodies_drag_lanes<T: Real>(model: &crate::model::Model, vr: &[S6<T>], out: &mut [S6<T>]) {
-    let Some(fluid) = &model.fluid else { return };
-    let (rho, nu) = (fluid.density, fluid.kinematic_viscosity);
-    for o in out.iter_mut() {
-        *o = S6::zero();
-    }
-    let pack = &model.drag_pack;
-    let mut pairs = pack.fixed.chunks_exact(2);
-    for two in &mut pairs {
-        let ((i, ci), (j, cj)) = (two[0], two[1]);
-        let (ca, cb) = (&model.links[i].cylinders[ci], &model.links[j].cylinders[cj]);
-        let (ga, gb) = (CylLanes::<T>::splat(ca, rho), CylLanes::<T>::splat(cb, rho));
-        let g = CylLanes {
-            from: V3::pair(&ga.from, &gb.from),
-            e: V3::pair(&ga.e, &gb.e),
-            l: Pair(ga.l, gb.l),
-            inv_l: Pair(ga.inv_l, gb.inv_l),
-            kd: Pair(ga.kd, gb.kd),
-            kf: Pair(ga.kf, gb.kf),
-        };
-        let (ua, a, b) = normal_velocity(&g, &S6::pair(&vr[i], &vr[j]));
-        let (da, db) = drag_wrench(&g, ua, &a, &b, g.kd, ca.cf != 0.0 || cb.cf != 0.0).unpair();
-        out[i] += da;
-        out[j] += db;
-    }
-    for &(i, k) in pairs.remainder().iter().chain(&pack.single) {
-        out[i] += cylinder_drag_t(&model.links[i].cylinders[k], &vr[i], rho, nu);
-    }
-}
-
-/// `out[i] = ` the drag wrench on body `i` of one state (`T::LANES == 1`), given each body's
-/// velocity relative to the fluid `vr[i]`: the cylinders of all bodies four at a time in
-/// SIMD lanes where the CPU has them, else one by one.
-pub(crate) fn bodies_drag<T: Real>(model: &crate::model::Model, vr: &[S6<T>], out: &mut [S6<T>]) {
-    debug_assert_eq!(T::LANES, 1);
-    let Some(fluid) = &model.fluid else { return };
-    for o in out.iter_mut() {
-        *o = S6::zero();
-    }
-    let pack = &model.drag_pack;
-    if pack_runs() {
-        for (bodies, count, geom, axial) in &pack.groups {
-            let mut v = [PackLanes::zero(); 6];
-            for (c, vc) in v.iter_mut().enumerate() {
-                *vc = PackLanes::from_fn(|k| vr[bodies[k]].get(c).lane(0));
-            }
-            let v = S6::from_array(v);
-            // SAFETY: `pack_runs` checked the CPU features.
-            #[cfg(target_arch = "x86_64")]
-            let d = unsafe { pack_group_avx2(geom, *axial, &v) };
-            #[cfg(not(target_arch = "x86_64"))]
-            let d = pack_group(geom, *axial, &v);
-            let d = d.to_array();
-            for (k, &i) in bodies.iter().enumerate().take(*count) {
-                let mut o = out[i].to_array();
-                for (o, dc) in o.iter_mut().zip(&d) {
-                    *o += T::splat(dc.lane(k));
-                }
-                out[i] = S6::from_array(o);
-            }
-        }
-    } else {
-        for (i, link) in model.links.iter().enumerate() {
-            for cyl in link.cylinders.iter().filter(|c| matches!(c.cd, DragCoefficient::Fixed(_))) {
-                out[i] += cylinder_drag_t(cyl, &vr[i], fluid.density, fluid.kinematic_viscosity);
-            }
-        }
-    }
-    for &(i, k) in &pack.single {
-        out[i] += cylinder_drag_t(&model.links[i].cylinders[k], &vr[i], fluid.density, fluid.kinematic_viscosity);
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::spatial::{ang, join};
+
 
     /// High-resolution reference: split at the point of least normal speed, grade panels
     /// geometrically towards it, 20-point Gauss–Legendre on each.
@@ -578,7 +565,7 @@ mod tests {
         assert!((f[4] - fy).abs() < 1e-12 * fy);
         let centre = cyl.centre();
         let n = centre.cross(&Vec3::new(0.0, fy, 0.0));
-        assert!((ang(&f) - n).norm() < 1e-12 * fy);
+        assert!((Vec3::new(f[0], f[1], f[2]) - n).norm() < 1e-12 * fy);
     }
 
     #[test]
@@ -587,7 +574,8 @@ mod tests {
         for _ in 0..500 {
             let from = rng.vec() * 0.3;
             let cyl = Cylinder::new(from, from + rng.vec(), 0.1, DragCoefficient::Fixed(1.2), 1.0, 0.01);
-            let vr = join(&rng.vec(), &rng.vec());
+            let (w, v) = (rng.vec(), rng.vec());
+            let vr = Vec6::new(w[0], w[1], w[2], v[0], v[1], v[2]);
             let f = cylinder_drag(&cyl, &vr, 1025.0, 1e-6);
             assert!(vr.dot(&f) <= 1e-15, "drag power {}", vr.dot(&f));
         }

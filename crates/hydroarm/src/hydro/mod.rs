@@ -13,7 +13,7 @@ pub mod drag;
 use crate::spatial::{skew, Mat3, Mat6, Vec3};
 
 pub use coefficients::{dnv_cd_infinite, dnv_length_factor};
-pub use drag::{cylinder_drag, strip_moments};
+pub use drag::{cylinder_drag, cylinder_drag_t, strip_moments, DragPack};
 
 /// A fluid at rest or in a uniform steady current.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -129,7 +129,6 @@ pub fn cylinder_added_mass(cyl: &Cylinder, density: f64) -> Mat6 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::spatial::join;
 
     #[test]
     fn added_inertia_of_a_cylinder_turning_about_its_end() {
@@ -159,7 +158,7 @@ mod tests {
         );
         let m = cylinder_added_mass(&c, 1000.0);
         assert!((m - m.transpose()).norm() < 1e-14);
-        let nu = join(&Vec3::new(0.3, -1.1, 0.4), &Vec3::new(0.2, 0.5, -0.7));
+        let nu = crate::spatial::Vec6::new(0.3, -1.1, 0.4, 0.2, 0.5, -0.7);
         let exact = 0.5 * nu.dot(&(m * nu));
         // midpoint rule converges as h²; Richardson-extrapolate two resolutions
         let strip_energy = |n: usize| {

@@ -10,11 +10,13 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 use crate::hydro::{Cylinder, DragCoefficient, Fluid};
-use crate::model::{Joint, JointKind, Link, Model, Payload};
+use crate::joint::{Joint, JointKind};
+use crate::model::{FrameSpec, Link, LinkSpec, Model, Payload};
 use crate::spatial::{Mat3, Pose, Vec3};
 
 pub use schema::{
-    CdSpec, CylinderSection, FileSchema, FluidSection, GravitySpec, LinkSection, PayloadSection, ToolSection,
+    CdSpec, CylinderSection, FileSchema, FluidSection, FrameSection, GravitySpec, LinkSection, PayloadSection,
+    ToolSection,
 };
 
 /// Built-in example models, by name: `(name, TOML text)`.
@@ -203,8 +205,17 @@ fn inertia(field: &str, m: [[f64; 3]; 3]) -> Result<Mat3> {
 fn joint_kind(field: &str, kind: &Option<String>) -> Result<JointKind> {
     match kind.as_deref() {
         None | Some("revolute") => Ok(JointKind::Revolute),
+        Some("continuous") => Ok(JointKind::Continuous),
         Some("prismatic") => Ok(JointKind::Prismatic),
-        Some(other) => err(field, format!("unknown joint type {other:?} (expected \"revolute\" or \"prismatic\")")),
+        Some("fixed") => Ok(JointKind::Fixed),
+        Some(other @ ("floating" | "planar")) => err(
+            field,
+            format!("joint type {other:?} is not supported yet (expected \"revolute\", \"continuous\", \"prismatic\" or \"fixed\")"),
+        ),
+        Some(other) => err(
+            field,
+            format!("unknown joint type {other:?} (expected \"revolute\", \"continuous\", \"prismatic\" or \"fixed\")"),
+        ),
     }
 }
 
@@ -237,7 +248,7 @@ fn general_pose(
     let r = Pose::rot_axis(&Vec3::z(), rpy[2])
         .then(&Pose::rot_axis(&Vec3::y(), rpy[1]))
         .then(&Pose::rot_axis(&Vec3::x(), rpy[0]));
-    Ok(Pose { r: r.r, p: vec3(o) })
+    Ok(Pose { r: r.r, p: vec3(o).into() })
 }
 
 /// The keys of a placement row that a file gave, by convention: D-H (`mdh` and `dh`) and
@@ -267,6 +278,24 @@ impl RowKeys {
     }
 
     fn of_tool(t: &ToolSection) -> Self {
+        RowKeys::new(
+            [
+                ("a", t.a.is_some()),
+                ("alpha", t.alpha.is_some()),
+                ("alpha_deg", t.alpha_deg.is_some()),
+                ("d", t.d.is_some()),
+            ],
+            [("theta", t.theta.is_some()), ("theta_deg", t.theta_deg.is_some())],
+            [
+                ("origin", t.origin.is_some()),
+                ("rpy", t.rpy.is_some()),
+                ("rpy_deg", t.rpy_deg.is_some()),
+                ("axis", false),
+            ],
+        )
+    }
+
+    fn of_frame(t: &FrameSection) -> Self {
         RowKeys::new(
             [
                 ("a", t.a.is_some()),
@@ -340,6 +369,12 @@ fn build_joint(convention: &str, i: usize, l: &LinkSection) -> Result<Joint> {
             } else {
                 Joint::dh(&name, kind, a, alpha, d, theta)
             })
+        }
+        _ if kind == JointKind::Fixed => {
+            if l.axis.is_some() {
+                return err(format!("{prefix}.axis"), "a fixed joint has no axis");
+            }
+            Ok(Joint::fixed(&name, general_pose(&prefix, l.origin, l.rpy, l.rpy_deg)?))
         }
         _ => {
             let pre = general_pose(&prefix, l.origin, l.rpy, l.rpy_deg)?;
@@ -422,13 +457,28 @@ fn extent(cylinders: &[Cylinder]) -> f64 {
     span + cylinders.iter().map(|c| c.diameter).fold(0.0, f64::max)
 }
 
-fn build_link(i: usize, l: &LinkSection, warnings: &mut Warnings) -> Result<Link> {
+fn build_link(i: usize, l: &LinkSection, fixed: bool, warnings: &mut Warnings) -> Result<Link> {
     let prefix = format!("link[{i}]");
     let name = l.name.clone().unwrap_or_else(|| format!("link{i}"));
-    let mass = positive(&format!("{prefix}.mass"), l.mass)?;
+    // a fixed link may be massless (a frame only); a moving one needs its mass and inertia
+    let mass = match (l.mass, fixed) {
+        (Some(m), false) => positive(&format!("{prefix}.mass"), m)?,
+        (Some(m), true) => non_negative(&format!("{prefix}.mass"), m)?,
+        (None, false) => return err(format!("{prefix}.mass"), "required, but missing"),
+        (None, true) => 0.0,
+    };
     let com = l.com.unwrap_or([0.0; 3]);
     finite(&format!("{prefix}.com"), &com)?;
-    let inertia = inertia(&format!("{prefix}.inertia"), l.inertia)?;
+    let inertia = match (l.inertia, fixed) {
+        (Some(i), _) if mass == 0.0 && i.concat().iter().all(|x| *x == 0.0) => Mat3::zeros(),
+        (Some(i), _) => inertia(&format!("{prefix}.inertia"), i)?,
+        (None, false) => return err(format!("{prefix}.inertia"), "required, but missing"),
+        (None, true) if mass > 0.0 => return err(format!("{prefix}.inertia"), "required when the link has a mass"),
+        (None, true) => Mat3::zeros(),
+    };
+    if mass == 0.0 && inertia != Mat3::zeros() {
+        return err(format!("{prefix}.inertia"), "a massless link has no inertia (give a mass, or zeros)");
+    }
     let cylinders = l
         .cylinders
         .iter()
@@ -466,7 +516,7 @@ fn build_link(i: usize, l: &LinkSection, warnings: &mut Warnings) -> Result<Link
         }
     }
     // a link much denser than any metal, or lighter than foam, has its mass or volume wrong
-    if link.volume > 0.0 {
+    if link.volume > 0.0 && mass > 0.0 {
         let density = mass / link.volume;
         if !(50.0..=25_000.0).contains(&density) {
             let field = if l.volume.is_some() { "volume" } else { "mass" };
@@ -480,19 +530,60 @@ fn build_link(i: usize, l: &LinkSection, warnings: &mut Warnings) -> Result<Link
     Ok(link)
 }
 
-fn build_tool(convention: &str, t: &ToolSection) -> Result<Pose> {
-    RowKeys::of_tool(t).check("tool", convention)?;
+/// The placement of a frame (the tool, a `[[frame]]`): a fixed D-H row, or a general pose.
+#[allow(clippy::too_many_arguments)]
+fn frame_placement(
+    prefix: &str,
+    convention: &str,
+    a: Option<f64>,
+    alpha: (Option<f64>, Option<f64>),
+    d: Option<f64>,
+    theta: (Option<f64>, Option<f64>),
+    general: (Option<[f64; 3]>, Option<[f64; 3]>, Option<[f64; 3]>),
+) -> Result<Pose> {
     match convention {
         "mdh" | "dh" => {
-            let [a, alpha, d, theta] = dh_row("tool", t.a, (t.alpha, t.alpha_deg), t.d, (t.theta, t.theta_deg))?;
+            let [a, alpha, d, theta] = dh_row(prefix, a, alpha, d, theta)?;
             let j = if convention == "mdh" {
-                Joint::mdh("tool", JointKind::Revolute, a, alpha, d, theta)
+                Joint::mdh(prefix, JointKind::Fixed, a, alpha, d, theta)
             } else {
-                Joint::dh("tool", JointKind::Revolute, a, alpha, d, theta)
+                Joint::dh(prefix, JointKind::Fixed, a, alpha, d, theta)
             };
-            Ok(j.placement(0.0))
+            Ok(j.pre)
         }
-        _ => general_pose("tool", t.origin, t.rpy, t.rpy_deg),
+        _ => general_pose(prefix, general.0, general.1, general.2),
+    }
+}
+
+fn build_tool(convention: &str, t: &ToolSection) -> Result<Pose> {
+    RowKeys::of_tool(t).check("tool", convention)?;
+    frame_placement("tool", convention, t.a, (t.alpha, t.alpha_deg), t.d, (t.theta, t.theta_deg), (t.origin, t.rpy, t.rpy_deg))
+}
+
+fn build_frame(k: usize, convention: &str, f: &FrameSection) -> Result<Pose> {
+    let prefix = format!("frame[{k}]");
+    RowKeys::of_frame(f).check(&prefix, convention)?;
+    frame_placement(&prefix, convention, f.a, (f.alpha, f.alpha_deg), f.d, (f.theta, f.theta_deg), (f.origin, f.rpy, f.rpy_deg))
+}
+
+/// The link a `parent` key names (an index among the links before `before`), or the base;
+/// `None` as the key: `default`.
+fn parent_of(field: &str, parent: &Option<String>, names: &[String], before: usize, default: Option<usize>) -> Result<Option<usize>> {
+    let Some(p) = parent else { return Ok(default) };
+    if p == "base" {
+        return Ok(None);
+    }
+    match names[..before].iter().position(|n| n == p) {
+        Some(k) => Ok(Some(k)),
+        None if names[before..].iter().any(|n| n == p) => {
+            err(field, format!("{p:?} comes later in the file: a link's parent must come before it"))
+        }
+        None => {
+            let hint = locate::nearest(p, names[..before].iter().map(|s| s.as_str()))
+                .map(|n| format!("; did you mean `{n}`?"))
+                .unwrap_or_default();
+            err(field, format!("no link is called {p:?} (give an earlier link's name, or \"base\"){hint}"))
+        }
     }
 }
 
@@ -557,17 +648,19 @@ fn fluid(f: &FluidSection, warnings: &mut Warnings) -> Result<Fluid> {
 /// finite inputs can still overflow (a mass of 1e300 kg at 1e10 m).
 fn derived_finite(model: &Model) -> Result<()> {
     for (k, (b, j)) in model.bodies.iter().zip(&model.joints).enumerate() {
-        let numbers =
-            b.inertia.iter().chain(b.net.1.iter()).chain([&b.net.0]).chain(j.pre.p.iter()).chain(j.post.p.iter());
-        if numbers.copied().any(|x| !x.is_finite()) {
+        let numbers = b.inertia.iter().chain(b.net.1.iter()).chain([&b.net.0]).copied().chain(j.pre.values()).chain(j.post.values());
+        if numbers.into_iter().any(|x| !x.is_finite()) {
             return err(
                 format!("link[{}]", k + 1),
                 "its values are too large: the link's spatial inertia or placement overflows",
             );
         }
     }
-    if model.tool.p.iter().chain(model.tool.r.iter()).any(|x| !x.is_finite()) {
-        return err("tool", "its values are too large: the tool placement overflows");
+    for f in &model.frames {
+        if f.placement.values().any(|x| !x.is_finite()) {
+            let field = if f.name == "tool" { "tool".to_string() } else { format!("frame {:?}", f.name) };
+            return err(field, "its values are too large: the placement overflows");
+        }
     }
     Ok(())
 }
@@ -594,10 +687,14 @@ fn build(s: &FileSchema, warnings: &mut Warnings) -> Result<Model> {
             vec3(*v)
         }
     };
-    let mut joints = vec![];
-    let mut links = vec![];
+    let names: Vec<String> =
+        s.link.iter().enumerate().map(|(k, l)| l.name.clone().unwrap_or_else(|| format!("link{}", k + 1))).collect();
+    let mut specs = vec![];
     for (k, l) in s.link.iter().enumerate() {
         if let Some(name) = &l.name {
+            if name == "base" || name == "tool" {
+                return err(format!("link[{}].name", k + 1), format!("{name:?} is reserved (the base, the tool frame)"));
+            }
             if let Some(first) = s.link[..k].iter().position(|o| o.name.as_ref() == Some(name)) {
                 return err(
                     format!("link[{}].name", k + 1),
@@ -605,16 +702,44 @@ fn build(s: &FileSchema, warnings: &mut Warnings) -> Result<Model> {
                 );
             }
         }
-        joints.push(build_joint(convention, k + 1, l)?);
-        links.push(build_link(k + 1, l, warnings)?);
+        let parent = parent_of(&format!("link[{}].parent", k + 1), &l.parent, &names, k, k.checked_sub(1))?;
+        let joint = build_joint(convention, k + 1, l)?;
+        let link = build_link(k + 1, l, joint.kind == JointKind::Fixed, warnings)?;
+        specs.push(LinkSpec { joint, link, parent });
     }
-    let tool = match &s.tool {
-        Some(t) => build_tool(convention, t)?,
-        None => Pose::identity(),
+    let last = Some(s.link.len() - 1);
+    let mut frames = vec![];
+    if let Some(t) = &s.tool {
+        let parent = parent_of("tool.parent", &t.parent, &names, names.len(), last)?;
+        frames.push(FrameSpec { name: "tool".into(), parent, placement: build_tool(convention, t)? });
+    }
+    for (k, f) in s.frame.iter().enumerate() {
+        let field = format!("frame[{}]", k + 1);
+        if f.name == "base" || f.name == "tool" {
+            return err(format!("{field}.name"), format!("{:?} is reserved (the base, the tool frame)", f.name));
+        }
+        if let Some(j) = names.iter().position(|n| *n == f.name) {
+            return err(format!("{field}.name"), format!("{:?} is already the name of link[{}]", f.name, j + 1));
+        }
+        if let Some(j) = s.frame[..k].iter().position(|o| o.name == f.name) {
+            return err(format!("{field}.name"), format!("{:?} is already the name of frame[{}]", f.name, j + 1));
+        }
+        let parent = parent_of(&format!("{field}.parent"), &f.parent, &names, names.len(), last)?;
+        frames.push(FrameSpec { name: f.name.clone(), parent, placement: build_frame(k + 1, convention, f)? });
+    }
+    let payload = match &s.payload {
+        Some(p) => {
+            let frame = p.frame.clone().unwrap_or_else(|| "tool".into());
+            let known = frame == "tool" || names.contains(&frame) || s.frame.iter().any(|f| f.name == frame);
+            if !known {
+                return err("payload.frame", format!("no link or frame is called {frame:?}"));
+            }
+            Some((build_payload(p)?, frame))
+        }
+        None => None,
     };
-    let payload = s.payload.as_ref().map(build_payload).transpose()?;
     let fluid = s.fluid.as_ref().map(|f| fluid(f, warnings)).transpose()?;
-    let model = Model::new(&s.model.name, joints, links, tool, payload, gravity, fluid)?;
+    let model = Model::tree(&s.model.name, specs, frames, payload, gravity, fluid)?;
     derived_finite(&model)?;
     if let Some(sim) = &s.simulation {
         sim.check_in_model_file(&model)?;

@@ -10,9 +10,12 @@ pub struct FileSchema {
     pub model: ModelSection,
     /// `[fluid]`, omitted for a dry arm.
     pub fluid: Option<FluidSection>,
-    /// `[[link]]`, one per joint, base to tip.
+    /// `[[link]]`, one per joint, each after its parent.
     #[serde(default)]
     pub link: Vec<LinkSection>,
+    /// `[[frame]]`: named frames on links.
+    #[serde(default)]
+    pub frame: Vec<FrameSection>,
     /// `[tool]`
     pub tool: Option<ToolSection>,
     /// `[payload]`
@@ -91,7 +94,10 @@ pub struct CylinderSection {
 pub struct LinkSection {
     /// Link (and joint) name.
     pub name: Option<String>,
-    /// `"revolute"` (default) or `"prismatic"`.
+    /// The link it hangs from: an earlier link's name, or `"base"` (default: the previous
+    /// link; the base for the first).
+    pub parent: Option<String>,
+    /// `"revolute"` (default), `"continuous"`, `"prismatic"` or `"fixed"`.
     pub joint: Option<String>,
     /// D-H `a` (mdh: `a_{i-1}`), m.
     pub a: Option<f64>,
@@ -113,12 +119,12 @@ pub struct LinkSection {
     pub rpy_deg: Option<[f64; 3]>,
     /// General placement: joint axis in the joint frame (default z).
     pub axis: Option<[f64; 3]>,
-    /// kg
-    pub mass: f64,
+    /// kg (required but for a fixed link, which may be massless: a frame only)
+    pub mass: Option<f64>,
     /// Centre of mass, link frame, m.
     pub com: Option<[f64; 3]>,
-    /// Inertia about the centre of mass, link axes, kg m².
-    pub inertia: [[f64; 3]; 3],
+    /// Inertia about the centre of mass, link axes, kg m² (required but for a fixed link).
+    pub inertia: Option<[[f64; 3]; 3]>,
     /// Wet geometry.
     #[serde(default)]
     pub cylinders: Vec<CylinderSection>,
@@ -128,10 +134,12 @@ pub struct LinkSection {
     pub cob: Option<[f64; 3]>,
 }
 
-/// `[tool]`: a fixed row after the last joint.
+/// `[tool]`: a fixed row after the last link (or after `parent`).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ToolSection {
+    /// The link it is fixed on (default: the last).
+    pub parent: Option<String>,
     /// D-H `a`, m.
     pub a: Option<f64>,
     /// D-H `alpha`, rad.
@@ -152,18 +160,48 @@ pub struct ToolSection {
     pub rpy_deg: Option<[f64; 3]>,
 }
 
-/// `[payload]`: a mass held at the tool frame.
+/// `[[frame]]`: a named frame fixed on a link, placed like a `[tool]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrameSection {
+    /// Frame name.
+    pub name: String,
+    /// The link it is fixed on, or `"base"` (default: the last link).
+    pub parent: Option<String>,
+    /// D-H `a`, m.
+    pub a: Option<f64>,
+    /// D-H `alpha`, rad.
+    pub alpha: Option<f64>,
+    /// D-H `alpha`, degrees.
+    pub alpha_deg: Option<f64>,
+    /// D-H `d`, m.
+    pub d: Option<f64>,
+    /// D-H `theta`, rad.
+    pub theta: Option<f64>,
+    /// D-H `theta`, degrees.
+    pub theta_deg: Option<f64>,
+    /// General placement: origin, m.
+    pub origin: Option<[f64; 3]>,
+    /// General placement: roll, pitch, yaw, rad.
+    pub rpy: Option<[f64; 3]>,
+    /// The same in degrees.
+    pub rpy_deg: Option<[f64; 3]>,
+}
+
+/// `[payload]`: a mass held at a named frame (the tool's by default).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PayloadSection {
+    /// The frame it is held at (default `"tool"`).
+    pub frame: Option<String>,
     /// kg
     pub mass: f64,
-    /// Centre of mass, tool frame, m (default: the tool origin).
+    /// Centre of mass, in its frame, m (default: the frame's origin).
     pub com: Option<[f64; 3]>,
-    /// Inertia about its centre of mass, tool axes, kg m² (default: a point mass).
+    /// Inertia about its centre of mass, its frame's axes, kg m² (default: a point mass).
     pub inertia: Option<[[f64; 3]; 3]>,
     /// Displaced volume, m³ (default 0).
     pub volume: Option<f64>,
-    /// Centre of buoyancy, tool frame, m (default: its centre of mass).
+    /// Centre of buoyancy, in its frame, m (default: its centre of mass).
     pub cob: Option<[f64; 3]>,
 }

@@ -2,7 +2,7 @@
 //! message), the warnings, and a bounded mutation fuzz that no input can make panic.
 
 use super::*;
-use crate::model::Data;
+use crate::algo::Data;
 
 const LIN2010: &str = BUILTIN[0].1;
 

@@ -1,8 +1,9 @@
 //! Controllers and actuators: what turns the measured state and the reference into the
 //! torque each joint's drive delivers.
 
-use crate::algo::rnea::{rnea_unchecked, Terms};
-use crate::model::{Data, Model};
+use crate::algo::rnea::rnea_unchecked;
+use crate::algo::{Data, Terms};
+use crate::model::Model;
 
 /// Which model a controller uses for its model-based terms.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -35,10 +35,11 @@ pub use control::{Actuator, Controller, Law, ModelChoice};
 pub use reference::{Reference, Sine, Spline};
 pub use spec::SimulationSpec;
 
-use crate::algo::aba::aba_qdd;
+use crate::algo::aba::aba_unchecked;
 use crate::algo::{torque_terms, TERM_NAMES};
 use crate::error::{Error, Result};
-use crate::model::{Data, Model};
+use crate::algo::Data;
+use crate::model::Model;
 use control::ControllerState;
 use integrate::{Dopri5, Rhs, Rk4};
 
@@ -289,7 +290,7 @@ impl Rhs for Plant<'_> {
         for i in 0..n {
             self.tau[i] = self.u[i] - self.actuators[i].friction(qd[i]);
         }
-        aba_qdd(self.model, &mut self.data, q, qd, &self.tau, Some(&self.armature));
+        aba_unchecked(self.model, &mut self.data, q, qd, &self.tau, None, Some(&self.armature));
         dy[..n].copy_from_slice(qd);
         dy[n..].copy_from_slice(self.data.qdd.as_slice());
     }

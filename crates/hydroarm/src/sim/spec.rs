@@ -25,7 +25,8 @@ use super::reference::{Reference, Sine};
 use super::{Integrator, Simulation};
 use crate::algo::crba::crba_unchecked;
 use crate::error::{Error, Result};
-use crate::model::{Data, Model};
+use crate::algo::Data;
+use crate::model::Model;
 
 /// A number for every joint, or one per joint.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -257,7 +258,7 @@ impl SimulationSpec {
             reference.eval(0.0, &mut q0, &mut v0, &mut a0);
             let mut data = Data::new(model);
             crba_unchecked(model, &mut data, &q0);
-            (0..n).map(|i| data.m[(i, i)] + actuators[i].armature()).collect()
+            (0..n).map(|i| data.m[i * n + i] + actuators[i].armature()).collect()
         };
         let gains = |name: &str, v: &Option<PerJoint>, default: &dyn Fn(usize) -> f64| -> Result<Vec<f64>> {
             v.as_ref().map_or_else(|| Ok((0..n).map(default).collect()), |p| p.expand(&format!("controller.{name}"), n))

@@ -27,7 +27,7 @@ fn pd_tuned(arm: &Model, model: ModelChoice, hz: f64) -> Controller {
     let mut data = Data::new(arm);
     crba_unchecked(arm, &mut data, &q);
     let w = std::f64::consts::TAU * hz;
-    let m: Vec<f64> = (0..3).map(|i| data.m[(i, i)]).collect();
+    let m: Vec<f64> = (0..3).map(|i| data.m[i * 3 + i]).collect();
     Controller {
         law: Law::PdFeedforward,
         model,
@@ -51,15 +51,16 @@ fn energy(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) -> f64 {
     let n = model.nv();
     crba_unchecked(model, data, q);
     let v = nalgebra::DVector::from_column_slice(qd);
-    let kinetic = 0.5 * (v.transpose() * &data.m * &v)[(0, 0)];
+    let m = nalgebra::DMatrix::from_column_slice(n, n, &data.m);
+    let kinetic = 0.5 * (v.transpose() * &m * &v)[(0, 0)];
     kinematics(model, data, q);
     let mut potential = 0.0;
     for i in 0..n {
-        let c = data.o[i].apply(&model.links[i].com);
+        let c = data.o[i].point(&model.links[i].com);
         potential -= model.links[i].mass * model.gravity.dot(&c);
     }
     if let Some(p) = &model.payload {
-        let c = data.o[n - 1].apply(&model.tool.apply(&p.com));
+        let c = crate::algo::frame_pose(model, data, model.payload_frame).point(&p.com);
         potential -= p.mass * model.gravity.dot(&c);
     }
     kinetic + potential
@@ -105,7 +106,8 @@ fn energy_drift(arm: &Model, run: &Trajectory) -> f64 {
         .map(|(q, qd)| {
             crba_unchecked(arm, &mut data, q);
             let v = nalgebra::DVector::from_column_slice(qd);
-            0.5 * (v.transpose() * &data.m * &v)[(0, 0)]
+            let m = nalgebra::DMatrix::from_column_slice(3, 3, &data.m);
+            0.5 * (v.transpose() * &m * &v)[(0, 0)]
         })
         .fold(0.0, f64::max);
     let scale = e[0].abs().max(kinetic_max);
@@ -223,7 +225,7 @@ fn armature_adds_to_the_mass_matrix_diagonal() {
     let z = [0.0; 3];
     let h = crate::inverse_dynamics(&arm, &mut data, &q, &qd, &z).unwrap().to_vec();
     crba_unchecked(&arm, &mut data, &q);
-    let mut m = data.m.clone();
+    let mut m = nalgebra::DMatrix::from_column_slice(3, 3, &data.m);
     for i in 0..3 {
         m[(i, i)] += armature[i];
     }

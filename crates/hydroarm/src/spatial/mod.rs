@@ -1,11 +1,26 @@
-//! Spatial algebra over any [`Real`]: the recursions' working types.
+//! Spatial (6D) algebra in Featherstone's notation, over any [`Real`] (one `f64`, or a
+//! state per SIMD lane): the one algebra of every algorithm.
 //!
-//! The same conventions as [`crate::spatial`] (which holds the model's constants as
-//! `f64` nalgebra types): spatial vectors `[angular; linear]`, a pose `(R, p)` places a child
-//! frame in its parent. Constants of the model enter the products as `f64` and are splatted
-//! across the lanes.
+//! Every spatial vector is `[angular; linear]`: a motion vector is `[ω; v_O]` (angular
+//! velocity, velocity of the body point at the frame origin O), a force vector is `[n_O; f]`
+//! (moment about O, force). Coordinates are those of the frame the vector is expressed in;
+//! the algorithms use body coordinates.
+//!
+//! A [`Pose`] `(R, p)` places a child frame in its parent: `R` turns child coordinates into
+//! parent coordinates and `p` is the child origin in parent coordinates. It is the
+//! homogeneous transform `T = [R p; 0 1]` of robotics texts, and it acts on spatial vectors
+//! as Featherstone's `X` (parent → child for motion) and `Xᵀ` (child → parent for force),
+//! without ever forming a 6×6 matrix.
+//!
+//! The model's constants (a link's centre of mass, its inertia tensor, a cylinder's ends) are
+//! described with nalgebra's `f64` types ([`edge`]: what a user or a file gives, and what the
+//! bindings hand back); they enter the products as `f64` and are splatted across the lanes.
 
-use super::{Pair, Real};
+pub mod edge;
+
+pub use edge::{rigid_inertia, skew, Mat3, Mat6, RigidInertia, Vec3, Vec6};
+
+use crate::simd::{Pair, Real};
 
 /// `[e(0), e(1), e(2)]` with `$j` the index: an array built in place (`[0, 1, 2].map(f)` is
 /// a call that is not always inlined, and one left out of line loses the caller's target
@@ -29,11 +44,10 @@ macro_rules! each3 {
     };
 }
 
-use crate::spatial::{Mat3, Mat6, Pose as PoseF, RigidInertia, Vec3, Vec6};
 
 /// A 3-vector.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct V3<T>(pub [T; 3]);
+pub struct V3<T = f64>(pub [T; 3]);
 
 /// A 3×3 matrix, by columns: `self.0[j][i]` is row `i`, column `j`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,7 +55,7 @@ pub struct M3<T>(pub [[T; 3]; 3]);
 
 /// A spatial vector `[angular; linear]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct S6<T> {
+pub struct S6<T = f64> {
     /// Angular part (ω, or the moment n).
     pub w: V3<T>,
     /// Linear part (v, or the force f).
@@ -50,7 +64,7 @@ pub struct S6<T> {
 
 /// A pose `x_parent = R x_child + p`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Pose<T> {
+pub struct Pose<T = f64> {
     /// Rotation, child → parent coordinates.
     pub r: M3<T>,
     /// Child origin in parent coordinates.
@@ -386,8 +400,29 @@ pub fn mul_rigid_c<T: Real>(r: &RigidInertia, v: &S6<T>) -> S6<T> {
 impl<T: Real> Pose<T> {
     /// A constant of the model in every lane.
     #[inline(always)]
-    pub fn splat(x: &PoseF) -> Self {
-        Pose { r: M3::splat(&x.r), p: V3::splat(&x.p) }
+    pub fn splat(x: &Pose<f64>) -> Self {
+        Pose { r: M3(each3!(|j| each3!(|i| T::splat(x.r.0[j][i])))), p: V3(each3!(|i| T::splat(x.p.0[i]))) }
+    }
+    /// Composition `self ∘ other`: `other` is placed in `self`'s child frame.
+    #[inline(always)]
+    pub fn then(&self, other: &Self) -> Self {
+        Pose { r: self.r.matmul(&other.r), p: self.p + self.r.mul(&other.p) }
+    }
+    /// A point from child to parent coordinates.
+    #[inline(always)]
+    pub fn apply(&self, x: &V3<T>) -> V3<T> {
+        self.r.mul(x) + self.p
+    }
+    /// Motion vector child → parent (`X⁻¹ m`): `ω = R ω'`, `v = R v' + p × ω`.
+    #[inline(always)]
+    pub fn motion_to_parent(&self, m: &S6<T>) -> S6<T> {
+        let w = self.r.mul(&m.w);
+        S6 { w, v: self.p.cross_add(&w, &self.r.mul(&m.v)) }
+    }
+    /// Force vector parent → child (`X⁻ᵀ f`): `f' = Rᵀ f`, `n' = Rᵀ (n - p × f)`.
+    #[inline(always)]
+    pub fn force_to_child(&self, f: &S6<T>) -> S6<T> {
+        S6 { w: self.r.tr_mul(&(f.w - self.p.cross(&f.v))), v: self.r.tr_mul(&f.v) }
     }
     /// Motion vector parent → child: `ω' = Rᵀ ω`, `v' = Rᵀ (v + ω × p)`.
     #[inline(always)]
@@ -402,17 +437,11 @@ impl<T: Real> Pose<T> {
     }
 }
 
-impl From<Pose<f64>> for PoseF {
-    #[inline(always)]
-    fn from(x: Pose<f64>) -> PoseF {
-        PoseF { r: x.r.into(), p: x.p.into() }
-    }
-}
 
 /// A symmetric spatial inertia (rigid, composite or articulated) `I = [A B; Bᵀ C]` in 3×3
 /// blocks, `A` and `C` symmetric: `I [ω; v] = [A ω + B v; Bᵀ ω + C v]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sym6<T> {
+pub struct Sym6<T = f64> {
     /// Rotational block.
     pub a: M3<T>,
     /// Coupling block.
@@ -616,5 +645,207 @@ impl<T: Real> S6<Pair<T>> {
             S6 { w: V3([w[0].0, w[1].0, w[2].0]), v: V3([v[0].0, v[1].0, v[2].0]) },
             S6 { w: V3([w[0].1, w[1].1, w[2].1]), v: V3([v[0].1, v[1].1, v[2].1]) },
         )
+    }
+}
+
+impl From<Mat3> for M3<f64> {
+    #[inline(always)]
+    fn from(m: Mat3) -> M3<f64> {
+        M3(each3!(|j| each3!(|i| m[(i, j)])))
+    }
+}
+
+impl Default for Pose<f64> {
+    fn default() -> Self {
+        Self::identity()
+    }
+}
+
+/// Placements of the model (joint placements, frames, the tool), built from the model's
+/// description in `f64`.
+impl Pose<f64> {
+    /// The identity placement.
+    pub fn identity() -> Self {
+        Pose { r: Mat3::identity().into(), p: V3::zero() }
+    }
+    /// From a rotation matrix (child → parent) and the child origin in the parent.
+    pub fn new(r: &Mat3, p: &Vec3) -> Self {
+        Pose { r: (*r).into(), p: (*p).into() }
+    }
+    /// Pure translation.
+    pub fn translation(p: Vec3) -> Self {
+        Pose::new(&Mat3::identity(), &p)
+    }
+    /// Pure rotation about x by `a` rad.
+    pub fn rot_x(a: f64) -> Self {
+        let (s, c) = a.sin_cos();
+        Pose::new(&Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c), &Vec3::zeros())
+    }
+    /// Pure rotation about z by `a` rad.
+    pub fn rot_z(a: f64) -> Self {
+        let (s, c) = a.sin_cos();
+        Pose::new(&Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0), &Vec3::zeros())
+    }
+    /// Rotation by `a` rad about the unit axis `u` (Rodrigues).
+    pub fn rot_axis(u: &Vec3, a: f64) -> Self {
+        let (s, c) = a.sin_cos();
+        let k = skew(u);
+        Pose::new(&(Mat3::identity() + s * k + (1.0 - c) * k * k), &Vec3::zeros())
+    }
+    /// The rotation, child → parent coordinates.
+    pub fn rotation(&self) -> Mat3 {
+        self.r.into()
+    }
+    /// The child origin in parent coordinates.
+    pub fn origin(&self) -> Vec3 {
+        self.p.into()
+    }
+    /// Inverse placement.
+    pub fn inverse(&self) -> Self {
+        let rt = self.r.transpose();
+        Pose { r: rt, p: -rt.mul(&self.p) }
+    }
+    /// A point from child to parent coordinates.
+    pub fn point(&self, x: &Vec3) -> Vec3 {
+        self.apply(&(*x).into()).into()
+    }
+    /// A direction (or a tensor's axes) from child to parent coordinates.
+    pub fn rotate(&self, x: &Vec3) -> Vec3 {
+        self.r.mul(&(*x).into()).into()
+    }
+    /// Whether the rotation is exactly the identity.
+    pub fn is_translation(&self) -> bool {
+        self.rotation() == Mat3::identity()
+    }
+    /// Homogeneous 4×4 matrix `[R p; 0 1]`, row by row.
+    pub fn to_matrix(&self) -> [[f64; 4]; 4] {
+        let (r, p) = (&self.r, &self.p.0);
+        std::array::from_fn(|i| if i < 3 { [r.at(i, 0), r.at(i, 1), r.at(i, 2), p[i]] } else { [0.0, 0.0, 0.0, 1.0] })
+    }
+    /// Every number of the placement (to check that they are finite).
+    pub fn values(&self) -> impl Iterator<Item = f64> + '_ {
+        self.r.0.iter().flatten().chain(self.p.0.iter()).copied()
+    }
+}
+
+impl<T: Real> Sym6<T> {
+    /// A constant of the model in every lane.
+    #[inline(always)]
+    pub fn splat_c(m: &Sym6<f64>) -> Self {
+        let s = |m: &M3<f64>| M3(each3!(|j| each3!(|i| T::splat(m.0[j][i]))));
+        Sym6 { a: s(&m.a), b: s(&m.b), c: s(&m.c) }
+    }
+    /// Zero.
+    #[inline(always)]
+    pub fn zero() -> Self {
+        let z = M3([[T::zero(); 3]; 3]);
+        Sym6 { a: z, b: z, c: z }
+    }
+}
+
+impl Sym6<f64> {
+    /// From a symmetric 6×6 matrix.
+    pub fn from_mat6(m: &Mat6) -> Self {
+        Sym6::splat(m)
+    }
+    /// The 6×6 matrix.
+    pub fn to_mat6(&self) -> Mat6 {
+        self.lane(0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pose() -> Pose<f64> {
+        Pose::rot_axis(&Vec3::new(1.0, 2.0, -0.5).normalize(), 0.7).then(&Pose::translation(Vec3::new(0.3, -0.2, 0.9)))
+    }
+
+    fn s6(x: [f64; 6]) -> S6<f64> {
+        S6::from_array(x)
+    }
+
+    /// Featherstone's 6×6 motion transform `X` (parent → child) of a pose.
+    fn motion_matrix(x: &Pose<f64>) -> Mat6 {
+        let rt = x.rotation().transpose();
+        let mut m = Mat6::zeros();
+        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&rt);
+        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&rt);
+        m.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-rt * skew(&x.origin())));
+        m
+    }
+
+    #[test]
+    fn transforms_match_their_matrices() {
+        let x = pose();
+        let xm = motion_matrix(&x);
+        let m = s6([0.1, -0.4, 0.2, 1.0, 0.5, -0.3]);
+        let mv: Vec6 = m.into();
+        assert!((Vec6::from(x.motion_to_child(&m)) - xm * mv).norm() < 1e-14);
+        assert!((Vec6::from(x.motion_to_parent(&x.motion_to_child(&m))) - mv).norm() < 1e-14);
+        let f = s6([0.3, 0.1, -0.7, 2.0, -1.0, 0.4]);
+        let fv: Vec6 = f.into();
+        assert!((Vec6::from(x.force_to_parent(&f)) - xm.transpose() * fv).norm() < 1e-14);
+        assert!((Vec6::from(x.force_to_child(&x.force_to_parent(&f))) - fv).norm() < 1e-14);
+        let back = x.then(&x.inverse());
+        assert!((back.rotation() - Mat3::identity()).norm() < 1e-15 && back.origin().norm() < 1e-15);
+    }
+
+    #[test]
+    fn inertia_transform_is_x_transpose_i_x() {
+        let x = pose();
+        let m = Mat6::from_fn(|r, c| ((r * 7 + c * 3) % 11) as f64 * 0.1 - 0.4);
+        let i = m * m.transpose();
+        let xm = motion_matrix(&x);
+        let want = xm.transpose() * i * xm;
+        let got = Sym6::<f64>::splat(&i).to_parent(&x).lane(0);
+        assert!((got - want).norm() < 1e-13 * want.norm());
+    }
+
+    #[test]
+    fn power_is_invariant() {
+        let x = pose();
+        let m = s6([0.1, -0.4, 0.2, 1.0, 0.5, -0.3]);
+        let f = s6([0.3, 0.1, -0.7, 2.0, -1.0, 0.4]);
+        assert!((x.motion_to_child(&m).dot(&f) - m.dot(&x.force_to_parent(&f))).abs() < 1e-14);
+    }
+
+    #[test]
+    fn cross_products_are_dual() {
+        // (v ×m m) · f = -m · (v ×* f)
+        let v = s6([0.2, 0.5, -0.1, 0.3, -0.8, 0.6]);
+        let m = s6([0.1, -0.4, 0.2, 1.0, 0.5, -0.3]);
+        let f = s6([0.3, 0.1, -0.7, 2.0, -1.0, 0.4]);
+        assert!((v.cross_motion(&m).dot(&f) + m.dot(&v.cross_force(&f))).abs() < 1e-14);
+        assert!(v.dot(&v.cross_force(&f)).abs() < 1e-14);
+    }
+
+    #[test]
+    fn products_with_constants_are_the_matrix_products() {
+        let m = Mat6::from_fn(|r, c| (r * 6 + c) as f64 * 0.1 - 1.0);
+        let v = s6([0.2, 0.5, -0.1, 0.3, -0.8, 0.6]);
+        let vv: Vec6 = v.into();
+        assert!((Vec6::from(mul6_c(&m, &v)) - m * vv).norm() < 1e-14);
+        let x = V3::new(0.4, -0.2, 0.9);
+        assert!((Vec6::from(mul6_lin_c(&m, &x)) - m * Vec6::new(0.0, 0.0, 0.0, 0.4, -0.2, 0.9)).norm() < 1e-14);
+        let c = Vec3::new(0.1, -0.2, 0.3);
+        let ic = Mat3::new(0.02, 0.001, 0.0, 0.001, 0.03, -0.002, 0.0, -0.002, 0.04);
+        let full = rigid_inertia(2.0, &c, &ic);
+        assert!((Vec6::from(mul_rigid_c(&RigidInertia::new(2.0, &c, &ic), &v)) - full * vv).norm() < 1e-15);
+        assert!((Vec6::from(Sym6::<f64>::splat(&full).mul(&v)) - full * vv).norm() < 1e-15);
+    }
+
+    #[test]
+    fn rigid_inertia_kinetic_energy() {
+        // ½ vᵀ I v equals ½ m |v_c|² + ½ ωᵀ Ic ω with v_c the velocity of the centre of mass.
+        let c = Vec3::new(0.1, -0.2, 0.3);
+        let ic = Mat3::new(0.02, 0.001, 0.0, 0.001, 0.03, -0.002, 0.0, -0.002, 0.04);
+        let i = rigid_inertia(2.0, &c, &ic);
+        let v = Vec6::new(0.2, 0.5, -0.1, 0.3, -0.8, 0.6);
+        let (w, l) = (Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5]));
+        let vc = l + w.cross(&c);
+        let t = 0.5 * 2.0 * vc.norm_squared() + 0.5 * w.dot(&(ic * w));
+        assert!((0.5 * v.dot(&(i * v)) - t).abs() < 1e-14);
     }
 }

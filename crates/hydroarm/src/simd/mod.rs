@@ -11,7 +11,7 @@
 //! computing something computes the ones that some lane needs ([`Real::any`]).
 
 pub mod math;
-pub mod spatial;
+pub mod dispatch;
 
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 

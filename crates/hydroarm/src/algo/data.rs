@@ -1,0 +1,108 @@
+//! The per-thread workspace: everything the algorithms compute, one slot per quantity.
+
+use crate::joint::Xf;
+use crate::model::Model;
+use crate::simd::Real;
+use crate::spatial::{Pose, Sym6, S6, V3};
+
+/// Per-thread workspace of the algorithms, over their scalar type (`f64` for one state, SIMD
+/// lanes for a batch: a state per lane). Every quantity has one slot; each field says who
+/// fills it, its frame and its shape (`n` the number of bodies). Body coordinates throughout
+/// unless the field says otherwise; spatial vectors `[angular; linear]`.
+#[derive(Clone, Debug)]
+pub struct Data<T: Real = f64> {
+    /// `X_i(q_i)`: body `i` in its parent, as its joint carries it (rnea, crba, aba,
+    /// kinematics); `n`.
+    pub(crate) xf: Vec<Xf<T>>,
+    /// `⁰X_i`: body `i`'s pose in the base frame (kinematics); `n`.
+    pub o: Vec<Pose<T>>,
+    /// Spatial velocity `v_i` (rnea, aba, terms); `n`.
+    pub v: Vec<S6<T>>,
+    /// Spatial acceleration `a_i` (rnea, aba); `n`. (In a vacuum batch, where nothing reads
+    /// it, rnea lets gravity ride in it as the fictitious base acceleration `[0; -g]`.)
+    pub a: Vec<S6<T>>,
+    /// Spatial force: in rnea's forward pass the force body `i` needs, then the force
+    /// transmitted from its parent through joint `i` (rnea); `n`.
+    pub f: Vec<S6<T>>,
+    /// Gravitational acceleration in body `i`'s axes (rnea, aba, terms); `n`.
+    pub g: Vec<V3<T>>,
+    /// The fluid's velocity (the current) in body `i`'s axes; zero without a current (rnea,
+    /// aba, terms); `n`.
+    pub current: Vec<V3<T>>,
+    /// Velocity relative to the fluid, `v_i - [0; current_i]` (rnea, aba, terms); `n`.
+    pub vr: Vec<S6<T>>,
+    /// Strip-theory drag wrench the fluid puts on body `i`, about its origin (rnea, aba,
+    /// terms); `n`.
+    pub drag: Vec<S6<T>>,
+    /// Featherstone's velocity-product acceleration `c_i = v_i ×m S_i q̇_i` (aba); `n`.
+    pub c: Vec<S6<T>>,
+    /// Composite inertia `I^c_i` of the subtree at body `i`, added mass included (crba); `n`.
+    pub ycrb: Vec<Sym6<T>>,
+    /// Articulated inertia `I^A_i`, added mass included (aba); `n`.
+    pub yaba: Vec<Sym6<T>>,
+    /// Articulated bias force `p^A_i` (aba); `n`.
+    pub pa: Vec<S6<T>>,
+    /// `U_i = I^A_i S_i` (aba); `n`.
+    pub u: Vec<S6<T>>,
+    /// `D_i = S_iᵀ U_i` (aba); `n`.
+    pub d: Vec<T>,
+    /// `u_i = τ_i - S_iᵀ p^A_i` (aba); `n`.
+    pub uu: Vec<T>,
+    /// The acceleration due to `q̈` alone, `a^q_i`, and to the velocities alone, `a^v_i`
+    /// (`a = a^q + a^v`) (terms); `n` each.
+    pub aq: Vec<S6<T>>,
+    /// See [`aq`](Self::aq).
+    pub av: Vec<S6<T>>,
+    /// Each body's force split by physical origin, in the order of
+    /// [`TERM_NAMES`](super::TERM_NAMES), then transmitted to the parent (terms); `n × 7`.
+    pub(crate) parts: Vec<[S6<T>; 7]>,
+    /// Joint torques or forces (rnea); `n`.
+    pub tau: Vec<T>,
+    /// Joint accelerations (aba); `n`.
+    pub qdd: Vec<T>,
+    /// Joint-space mass matrix `D'(q)`, added mass included, row-major (crba); `n × n`.
+    pub m: Vec<T>,
+    /// The force the base applies to the arm (through the joints of its children, and to the
+    /// links welded to it), base frame, about the base origin (rnea).
+    pub f_base: S6<T>,
+}
+
+impl<T: Real> Data<T> {
+    /// A workspace sized for `model`.
+    pub fn new(model: &Model) -> Self {
+        let n = model.nv();
+        let s6 = vec![S6::zero(); n];
+        Data {
+            xf: vec![Xf::Rz(T::zero(), T::zero()); n],
+            o: vec![Pose { r: crate::spatial::M3([[T::zero(); 3]; 3]), p: V3::zero() }; n],
+            v: s6.clone(),
+            a: s6.clone(),
+            f: s6.clone(),
+            g: vec![V3::zero(); n],
+            current: vec![V3::zero(); n],
+            vr: s6.clone(),
+            drag: s6.clone(),
+            c: s6.clone(),
+            ycrb: vec![Sym6::zero(); n],
+            yaba: vec![Sym6::zero(); n],
+            pa: s6.clone(),
+            u: s6.clone(),
+            d: vec![T::zero(); n],
+            uu: vec![T::zero(); n],
+            aq: s6.clone(),
+            av: s6,
+            parts: vec![[S6::zero(); 7]; n],
+            tau: vec![T::zero(); n],
+            qdd: vec![T::zero(); n],
+            m: vec![T::zero(); n * n],
+            f_base: S6::zero(),
+        }
+    }
+}
+
+impl Data<f64> {
+    /// Body `i` in its parent at the `q` the last algorithm ran at.
+    pub fn placement(&self, model: &Model, i: usize) -> Pose<f64> {
+        model.joints[i].pose_t(&self.xf[i])
+    }
+}

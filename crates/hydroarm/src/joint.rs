@@ -1,0 +1,479 @@
+//! Joints: how a body is placed in its parent and how it moves there. The joint knows its
+//! own algebra — its placement as elementary steps, its motion subspace `S`, the products
+//! `S x`, `Sᵀ f`, `v ×m S q̇` and `I S` — so that the algorithms never look inside it.
+
+use crate::simd::Real;
+use crate::spatial::{fma, skew, Pose, Sym6, Vec3, Vec6, M3, S6, V3};
+
+/// Joint type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the joint axis by `q` rad, within position limits where they are given.
+    Revolute,
+    /// Rotation about the joint axis by `q` rad, without position limits (a wrist that turns
+    /// endlessly): the same dynamics as [`Revolute`](Self::Revolute).
+    Continuous,
+    /// Translation along the joint axis by `q` m.
+    Prismatic,
+    /// No motion: the link is welded to its parent. A model merges it into its parent when it
+    /// is built (`Model::tree`), keeping its frame by name; no algorithm sees one.
+    Fixed,
+}
+
+impl JointKind {
+    /// Number of position coordinates (`nq`). A 6-degree-of-freedom joint (a floating base,
+    /// with a unit quaternion) will have `nq = 7`, `nv = 6`.
+    pub fn nq(self) -> usize {
+        match self {
+            JointKind::Fixed => 0,
+            _ => 1,
+        }
+    }
+    /// Number of velocity coordinates (`nv`).
+    pub fn nv(self) -> usize {
+        self.nq()
+    }
+    /// Whether the joint turns (revolute or continuous).
+    pub fn turns(self) -> bool {
+        matches!(self, JointKind::Revolute | JointKind::Continuous)
+    }
+    /// The name the model file uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            JointKind::Revolute => "revolute",
+            JointKind::Continuous => "continuous",
+            JointKind::Prismatic => "prismatic",
+            JointKind::Fixed => "fixed",
+        }
+    }
+}
+
+/// A joint: the placement of body `i` in its parent as `pre · J(q + offset) · post`, where
+/// `J` turns about (or slides along) the unit `axis` of the frame after `pre`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    /// Joint name.
+    pub name: String,
+    /// Revolute, continuous, prismatic or fixed.
+    pub kind: JointKind,
+    /// Fixed placement before the joint's motion.
+    pub pre: Pose,
+    /// Unit joint axis, in the frame after `pre`.
+    pub axis: Vec3,
+    /// Joint offset added to `q` (D-H `theta` of a revolute, `d` of a prismatic joint).
+    pub offset: f64,
+    /// Fixed placement after the joint's motion, ending in the body frame.
+    pub post: Pose,
+    /// Motion subspace `S`, body coordinates (constant): the body's spatial velocity per unit `q̇`.
+    pub s: Vec6,
+    /// `axis` is exactly `z` (every D-H row): `placement` turns two columns of `pre` instead
+    /// of composing a Rodrigues rotation.
+    axis_is_z: bool,
+    /// `post` is a pure translation (modified D-H rows, general placements).
+    post_is_translation: bool,
+    /// The shape of `s`, for the products the recursions take with it.
+    subspace: Subspace,
+    /// A revolute D-H row as elementary steps, `pre · Rz(q + offset) · post`: the recursions
+    /// apply them one by one, a few multiplications each, instead of a general placement.
+    steps: Option<Steps>,
+}
+
+/// The elementary factors of a revolute D-H row, in a fixed order (no loop and no branch per
+/// factor in the recursions; a factor that is the identity costs a few multiplications).
+/// `(c, s)` are the cosine and sine of the twist `α`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Steps {
+    /// Modified (Craig): `Rx(α) Tx(a) · Rz(q + θ) · Tz(d)`.
+    Mdh { c: f64, s: f64, a: f64, d: f64 },
+    /// Standard: `Rz(q + θ) · Tz(d) Tx(a) Rx(α)`.
+    Dh { c: f64, s: f64, a: f64, d: f64 },
+}
+
+/// Motion vector through `Rx(α)` (parent → child).
+#[inline(always)]
+fn rx_to_child<T: Real>(c: f64, s: f64, m: &S6<T>) -> S6<T> {
+    let (c, s) = (T::splat(c), T::splat(s));
+    S6::new(rot_x_tr(c, s, &m.w), rot_x_tr(c, s, &m.v))
+}
+
+/// Motion vector through `Tx(a)`: `v + ω × (a, 0, 0)`.
+#[inline(always)]
+fn tx_to_child<T: Real>(a: f64, m: &S6<T>) -> S6<T> {
+    let (a, w, v) = (T::splat(a), &m.w.0, &m.v.0);
+    S6::new(m.w, V3::new(v[0], fma(a, w[2], v[1]), fma(-a, w[1], v[2])))
+}
+
+/// Motion vector through `Tz(d)`: `v + ω × (0, 0, d)`.
+#[inline(always)]
+fn tz_to_child<T: Real>(d: f64, m: &S6<T>) -> S6<T> {
+    let (d, w, v) = (T::splat(d), &m.w.0, &m.v.0);
+    S6::new(m.w, V3::new(fma(d, w[1], v[0]), fma(-d, w[0], v[1]), v[2]))
+}
+
+/// Force vector back through `Rx(α)` (child → parent).
+#[inline(always)]
+fn rx_to_parent<T: Real>(c: f64, s: f64, f: &S6<T>) -> S6<T> {
+    let (c, s) = (T::splat(c), T::splat(s));
+    S6::new(rot_x(c, s, &f.w), rot_x(c, s, &f.v))
+}
+
+/// Force vector back through `Tx(a)`: `n + (a, 0, 0) × f`.
+#[inline(always)]
+fn tx_to_parent<T: Real>(a: f64, f: &S6<T>) -> S6<T> {
+    let (a, n, l) = (T::splat(a), &f.w.0, &f.v.0);
+    S6::new(V3::new(n[0], fma(-a, l[2], n[1]), fma(a, l[1], n[2])), f.v)
+}
+
+/// Force vector back through `Tz(d)`: `n + (0, 0, d) × f`.
+#[inline(always)]
+fn tz_to_parent<T: Real>(d: f64, f: &S6<T>) -> S6<T> {
+    let (d, n, l) = (T::splat(d), &f.w.0, &f.v.0);
+    S6::new(V3::new(fma(-d, l[1], n[0]), fma(d, l[0], n[1]), n[2]), f.v)
+}
+
+/// `Rx x` for `Rx` the rotation with cosine `c` and sine `s`.
+#[inline(always)]
+fn rot_x<T: Real>(c: T, s: T, x: &V3<T>) -> V3<T> {
+    let x = &x.0;
+    V3::new(x[0], fma(c, x[1], -(s * x[2])), fma(s, x[1], c * x[2]))
+}
+
+/// `Rxᵀ x`.
+#[inline(always)]
+fn rot_x_tr<T: Real>(c: T, s: T, x: &V3<T>) -> V3<T> {
+    let x = &x.0;
+    V3::new(x[0], fma(c, x[1], s * x[2]), fma(c, x[2], -(s * x[1])))
+}
+
+/// `Rz x`.
+#[inline(always)]
+fn rot_z<T: Real>(c: T, s: T, x: &V3<T>) -> V3<T> {
+    let x = &x.0;
+    V3::new(fma(c, x[0], -(s * x[1])), fma(s, x[0], c * x[1]), x[2])
+}
+
+/// `Rzᵀ x`.
+#[inline(always)]
+fn rot_z_tr<T: Real>(c: T, s: T, x: &V3<T>) -> V3<T> {
+    let x = &x.0;
+    V3::new(fma(c, x[0], s * x[1]), fma(c, x[1], -(s * x[0])), x[2])
+}
+
+/// A joint's placement at `q`, as the recursions carry it from the forward to the backward
+/// pass: the cosine and sine of a revolute D-H row's angle (its steps do the rest), or the
+/// placement itself.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Xf<T> {
+    /// `Rz(q + offset)` between the joint's steps, as `(cos, sin)`.
+    Rz(T, T),
+    /// Any other joint.
+    Pose(Pose<T>),
+}
+
+/// Special forms of a joint's motion subspace: most joints turn about, or slide along, the
+/// body's own `z` axis, and products with `S` then cost a few multiplications.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Subspace {
+    /// `S = [e_z; 0]`.
+    RevoluteZ,
+    /// `S = [0; e_z]`.
+    PrismaticZ,
+    /// Any other `S`.
+    General,
+}
+
+impl Joint {
+    /// A joint from a general placement: `pre`, then motion about/along `axis`.
+    pub fn general(name: &str, kind: JointKind, pre: Pose, axis: Vec3, offset: f64, post: Pose) -> Self {
+        let axis = axis.normalize();
+        // S is the joint-frame motion [u; 0] (revolute) or [0; u] (prismatic), seen in the
+        // body frame at the end of `post`
+        // (a fixed joint has no motion: S = 0)
+        let u = V3::from(axis);
+        let sj = match kind {
+            JointKind::Revolute | JointKind::Continuous => S6::new(u, V3::zero()),
+            JointKind::Prismatic => S6::new(V3::zero(), u),
+            JointKind::Fixed => S6::zero(),
+        };
+        let s: Vec6 = post.motion_to_child(&sj).into();
+        let axis_is_z = axis == Vec3::z();
+        let post_is_translation = post.is_translation();
+        let subspace = if s == Vec6::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0) {
+            Subspace::RevoluteZ
+        } else if s == Vec6::new(0.0, 0.0, 0.0, 0.0, 0.0, 1.0) {
+            Subspace::PrismaticZ
+        } else {
+            Subspace::General
+        };
+        Joint { name: name.into(), kind, pre, axis, offset, post, s, axis_is_z, post_is_translation, subspace, steps: None }
+    }
+
+    /// Modified D-H row (Craig): `T(i-1,i) = Rx(α) Tx(a) Rz(θ + q) Tz(d)` for a revolute
+    /// joint, `Rx(α) Tx(a) Rz(θ) Tz(d + q)` for a prismatic one.
+    /// A fixed row is the revolute one at `q = 0`.
+    pub fn mdh(name: &str, kind: JointKind, a: f64, alpha: f64, d: f64, theta: f64) -> Self {
+        let base = Pose::rot_x(alpha).then(&Pose::translation(Vec3::new(a, 0.0, 0.0)));
+        match kind {
+            JointKind::Fixed => Self::fixed(name, Self::mdh(name, JointKind::Revolute, a, alpha, d, theta).placement(0.0)),
+            JointKind::Revolute | JointKind::Continuous => Self::general(
+                name,
+                kind,
+                base,
+                Vec3::z(),
+                theta,
+                Pose::translation(Vec3::new(0.0, 0.0, d)),
+            )
+            .with_steps(Steps::Mdh { c: alpha.cos(), s: alpha.sin(), a, d }),
+            JointKind::Prismatic => {
+                Self::general(name, kind, base.then(&Pose::rot_z(theta)), Vec3::z(), d, Pose::identity())
+            }
+        }
+    }
+
+    /// Standard D-H row: `T(i-1,i) = Rz(θ + q) Tz(d) Tx(a) Rx(α)` for a revolute joint,
+    /// `Rz(θ) Tz(d + q) Tx(a) Rx(α)` for a prismatic one.
+    /// A fixed row is the revolute one at `q = 0`.
+    pub fn dh(name: &str, kind: JointKind, a: f64, alpha: f64, d: f64, theta: f64) -> Self {
+        let tail = Pose::translation(Vec3::new(a, 0.0, 0.0)).then(&Pose::rot_x(alpha));
+        match kind {
+            JointKind::Fixed => Self::fixed(name, Self::dh(name, JointKind::Revolute, a, alpha, d, theta).placement(0.0)),
+            JointKind::Revolute | JointKind::Continuous => Self::general(
+                name,
+                kind,
+                Pose::identity(),
+                Vec3::z(),
+                theta,
+                Pose::translation(Vec3::new(0.0, 0.0, d)).then(&tail),
+            )
+            .with_steps(Steps::Dh { c: alpha.cos(), s: alpha.sin(), a, d }),
+            JointKind::Prismatic => Self::general(name, kind, Pose::rot_z(theta), Vec3::z(), d, tail),
+        }
+    }
+
+    /// A fixed joint: the link welded to its parent at `placement`.
+    pub fn fixed(name: &str, placement: Pose) -> Self {
+        Self::general(name, JointKind::Fixed, placement, Vec3::z(), 0.0, Pose::identity())
+    }
+
+    /// The same joint with a fixed placement `t` before it: the joint of a link whose parent
+    /// was merged into its own parent at `t` (a fixed joint). The D-H steps are kept only
+    /// where `t` is the identity.
+    pub fn placed_after(&self, t: &Pose) -> Joint {
+        if *t == Pose::identity() {
+            return self.clone();
+        }
+        let mut j = Self::general(&self.name, self.kind, t.then(&self.pre), self.axis, self.offset, self.post);
+        j.steps = None;
+        j
+    }
+
+    /// `S x`: the body's spatial velocity (or acceleration) from a joint rate (acceleration) `x`.
+    #[inline]
+    pub fn motion(&self, x: f64) -> Vec6 {
+        self.motion_t(x).into()
+    }
+
+    /// `v ×m (S q̇)`: the velocity-product acceleration of the joint's own motion.
+    #[inline]
+    pub fn cross_motion(&self, v: &Vec6, qd: f64) -> Vec6 {
+        self.cross_motion_t(&S6::from(v), qd).into()
+    }
+
+    /// `Sᵀ f`: the joint torque (force) that a body force `f` needs.
+    #[inline]
+    pub fn project(&self, f: &Vec6) -> f64 {
+        self.project_t(&S6::from(f))
+    }
+
+    /// Placement of the body frame in its parent at joint position `q`:
+    /// `pre · J(q + offset) · post`.
+    #[inline]
+    pub fn placement(&self, q: f64) -> Pose {
+        self.placement_t(q).into()
+    }
+
+    /// Attach the elementary steps of a revolute D-H row; they compose to `pre` and `post`.
+    fn with_steps(mut self, steps: Steps) -> Self {
+        debug_assert!(self.kind.turns() && self.axis_is_z);
+        self.steps = Some(steps);
+        self
+    }
+
+    /// The joint's placement at `q`, for [`to_child_t`](Self::to_child_t) and the like.
+    #[inline(always)]
+    pub(crate) fn xf_t<T: Real>(&self, q: T) -> Xf<T> {
+        if self.steps.is_some() {
+            let (s, c) = (q + T::splat(self.offset)).sin_cos();
+            Xf::Rz(c, s)
+        } else {
+            Xf::Pose(self.placement_t(q))
+        }
+    }
+
+    /// The placement as a pose.
+    #[inline(always)]
+    pub(crate) fn pose_t<T: Real>(&self, x: &Xf<T>) -> Pose<T> {
+        match (x, &self.steps) {
+            (Xf::Rz(c, s), Some(_)) => self.revolute_z(*c, *s),
+            (Xf::Pose(p), _) => *p,
+            (Xf::Rz(..), None) => unreachable!("only joints with steps carry Rz"),
+        }
+    }
+
+    /// Motion vector parent → child (`X m`).
+    #[inline(always)]
+    pub(crate) fn to_child_t<T: Real>(&self, x: &Xf<T>, m: &S6<T>) -> S6<T> {
+        match (x, &self.steps) {
+            (Xf::Rz(c, s), Some(steps)) => {
+                let rz = |m: &S6<T>| S6::new(rot_z_tr(*c, *s, &m.w), rot_z_tr(*c, *s, &m.v));
+                match *steps {
+                    Steps::Mdh { c, s, a, d } => tz_to_child(d, &rz(&tx_to_child(a, &rx_to_child(c, s, m)))),
+                    Steps::Dh { c, s, a, d } => rx_to_child(c, s, &tx_to_child(a, &tz_to_child(d, &rz(m)))),
+                }
+            }
+            _ => self.pose_t(x).motion_to_child(m),
+        }
+    }
+
+    /// A 3-vector (gravity, the current) into the child's axes (`Rᵀ x`).
+    #[inline(always)]
+    pub(crate) fn rot_to_child_t<T: Real>(&self, x: &Xf<T>, v: &V3<T>) -> V3<T> {
+        match (x, &self.steps) {
+            (Xf::Rz(cz, sz), Some(steps)) => match *steps {
+                Steps::Mdh { c, s, .. } => rot_z_tr(*cz, *sz, &rot_x_tr(T::splat(c), T::splat(s), v)),
+                Steps::Dh { c, s, .. } => rot_x_tr(T::splat(c), T::splat(s), &rot_z_tr(*cz, *sz, v)),
+            },
+            (Xf::Pose(p), _) => p.r.tr_mul(v),
+            _ => unreachable!("only joints with steps carry Rz"),
+        }
+    }
+
+    /// Force vector child → parent (`Xᵀ f`).
+    #[inline(always)]
+    pub(crate) fn to_parent_t<T: Real>(&self, x: &Xf<T>, f: &S6<T>) -> S6<T> {
+        match (x, &self.steps) {
+            (Xf::Rz(c, s), Some(steps)) => {
+                let rz = |f: &S6<T>| S6::new(rot_z(*c, *s, &f.w), rot_z(*c, *s, &f.v));
+                match *steps {
+                    Steps::Mdh { c, s, a, d } => rx_to_parent(c, s, &tx_to_parent(a, &rz(&tz_to_parent(d, f)))),
+                    Steps::Dh { c, s, a, d } => rz(&tz_to_parent(d, &tx_to_parent(a, &rx_to_parent(c, s, f)))),
+                }
+            }
+            _ => self.pose_t(x).force_to_parent(f),
+        }
+    }
+
+    /// `Xᵀ I X`: a spatial inertia of the body seen from its parent (composite, articulated).
+    #[inline(always)]
+    pub(crate) fn inertia_to_parent_t<T: Real>(&self, x: &Xf<T>, i: &Sym6<T>) -> Sym6<T> {
+        match (x, &self.steps) {
+            (Xf::Rz(cz, sz), Some(steps)) => match *steps {
+                Steps::Mdh { c, s, a, d } => i
+                    .shift_axis::<2>(T::splat(d))
+                    .conj_rz(*cz, *sz)
+                    .shift_axis::<0>(T::splat(a))
+                    .conj_rx(T::splat(c), T::splat(s)),
+                Steps::Dh { c, s, a, d } => i
+                    .conj_rx(T::splat(c), T::splat(s))
+                    .shift_axis::<0>(T::splat(a))
+                    .shift_axis::<2>(T::splat(d))
+                    .conj_rz(*cz, *sz),
+            },
+            _ => i.to_parent(&self.pose_t(x)),
+        }
+    }
+
+    /// `I S` for a spatial inertia `I` (composite or articulated): a column of `I` for a
+    /// joint about or along `z`.
+    #[inline(always)]
+    pub(crate) fn inertia_times_s_t<T: Real>(&self, i: &Sym6<T>) -> S6<T> {
+        match self.subspace {
+            Subspace::RevoluteZ => i.col(2),
+            Subspace::PrismaticZ => i.col(5),
+            Subspace::General => i.mul(&S6::splat(&self.s)),
+        }
+    }
+
+    /// `pre · Rz · post` for a revolute joint about `z`, from the cosine and sine of its angle.
+    #[inline(always)]
+    fn revolute_z<T: Real>(&self, c: T, s: T) -> Pose<T> {
+        // pre.r · Rz(x): turn the first two columns of pre.r by x
+        let pre = Pose::<T>::splat(&self.pre);
+        let (c0, c1) = (pre.r.col(0), pre.r.col(1));
+        let moved = Pose { r: M3::from_columns(c1.scale_add(s, &c0.scale(c)), c0.scale(-s) + c1.scale(c), pre.r.col(2)), p: pre.p };
+        self.then_post(moved)
+    }
+
+    /// `moved · post`.
+    #[inline(always)]
+    fn then_post<T: Real>(&self, moved: Pose<T>) -> Pose<T> {
+        let post = Pose::<T>::splat(&self.post);
+        let p = moved.p + moved.r.mul(&post.p);
+        if self.post_is_translation {
+            Pose { r: moved.r, p }
+        } else {
+            Pose { r: moved.r.matmul(&post.r), p }
+        }
+    }
+
+    /// [`motion`](Self::motion) over any [`Real`].
+    #[inline(always)]
+    pub(crate) fn motion_t<T: Real>(&self, x: T) -> S6<T> {
+        let z = T::zero();
+        match self.subspace {
+            Subspace::RevoluteZ => S6::new(V3::new(z, z, x), V3::zero()),
+            Subspace::PrismaticZ => S6::new(V3::zero(), V3::new(z, z, x)),
+            Subspace::General => S6::splat(&self.s).scale(x),
+        }
+    }
+
+    /// [`cross_motion`](Self::cross_motion) over any [`Real`].
+    #[inline(always)]
+    pub(crate) fn cross_motion_t<T: Real>(&self, v: &S6<T>, qd: T) -> S6<T> {
+        let z = T::zero();
+        let (w, l) = (&v.w.0, &v.v.0);
+        match self.subspace {
+            Subspace::RevoluteZ => S6::new(V3::new(w[1] * qd, -(w[0] * qd), z), V3::new(l[1] * qd, -(l[0] * qd), z)),
+            Subspace::PrismaticZ => S6::new(V3::zero(), V3::new(w[1] * qd, -(w[0] * qd), z)),
+            Subspace::General => v.cross_motion(&S6::splat(&self.s).scale(qd)),
+        }
+    }
+
+    /// [`project`](Self::project) over any [`Real`].
+    #[inline(always)]
+    pub(crate) fn project_t<T: Real>(&self, f: &S6<T>) -> T {
+        match self.subspace {
+            Subspace::RevoluteZ => f.w.0[2],
+            Subspace::PrismaticZ => f.v.0[2],
+            Subspace::General => f.dot_c(&self.s),
+        }
+    }
+
+    /// [`placement`](Self::placement) over any [`Real`].
+    #[inline(always)]
+    pub(crate) fn placement_t<T: Real>(&self, q: T) -> Pose<T> {
+        let x = q + T::splat(self.offset);
+        let pre = Pose::<T>::splat(&self.pre);
+        // pre · J(x)
+        let moved = match self.kind {
+            JointKind::Revolute | JointKind::Continuous if self.axis_is_z => {
+                let (s, c) = x.sin_cos();
+                return self.revolute_z(c, s);
+            }
+            JointKind::Revolute | JointKind::Continuous => {
+                // pre.r (1 + s K + (1 - c) K²), K = [axis]×
+                let (s, c) = x.sin_cos();
+                let k = skew(&self.axis);
+                let r = self.pre.rotation();
+                let (r0, r1, r2) = (r, r * k, r * k * k);
+                let omc = T::splat(1.0) - c;
+                let e = |i: usize, j: usize| fma(T::splat(r2[(i, j)]), omc, fma(T::splat(r1[(i, j)]), s, T::splat(r0[(i, j)])));
+                let r = M3([[e(0, 0), e(1, 0), e(2, 0)], [e(0, 1), e(1, 1), e(2, 1)], [e(0, 2), e(1, 2), e(2, 2)]]);
+                Pose { r, p: pre.p }
+            }
+            JointKind::Prismatic => Pose { r: pre.r, p: pre.r.mul(&V3::splat(&self.axis)).scale_add(x, &pre.p) },
+            JointKind::Fixed => pre,
+        };
+        self.then_post(moved)
+    }
+}
