@@ -155,8 +155,8 @@ def derive(arm, keep=None) -> Dynamics:
     qdd = list(sp.symbols(f"qdd1:{n + 1}", real=True))
     bodies = body_terms(ex)
     cyl_consts = []
-    for link in ex.links:
-        for c in link.cylinders:
+    for body in ex.bodies:
+        for c in body.cylinders:
             cyl_consts += list(c.start) + list(c.d) + [1 / c.length2]
     alg = Algebra(ex, q, qd, qdd, constants_of(ex, bodies) + cyl_consts)
     convert_bodies(alg, bodies)
@@ -204,21 +204,20 @@ def _drag(ex, alg: Algebra, rec, group):
     ``u0 = v_r + w x x0``, ``A = u0 - (u0.d) d / L^2``, ``B = w x d``; with ``P_j = v_j + w_j
     x x0`` and ``Q_j = w_j x d`` the columns of body i's Jacobian at the cylinder,
     ``T_j = k L [J0 A.P_j + J1 (B.P_j + A.Q_j) + J2 B.Q_j] + (rho Cf pi D / 2) |u0.d| (u0.d)
-    (d.P_j) / L^2``, ``k = rho Cd D / 2``."""
+    (d.P_j) / L^2``, ``k = rho Cd D / 2``, for the joints ``j`` that move body i (its support)."""
     n = len(ex.joints)
     T = [sp.Integer(0)] * n
     defs: dict = {}
     if ex.density is None:
         return sp.Matrix(T), defs
     rho = ex.density
-    for i, link in enumerate(ex.links):
+    for i, body in enumerate(ex.bodies):
         v = rec.v[i]
         cur = rec.current[i][3:]
-        cols = []
-        for j in range(i + 1):
-            cols.append([x.split_gen(alg.qd_gen[j]).get(1, alg.const(0)) for x in v])
+        support = ex.support(i)
+        cols = {j: [x.split_gen(alg.qd_gen[j]).get(1, alg.const(0)) for x in v] for j in support}
         w, vl = v[:3], v[3:]
-        for k, cyl in enumerate(link.cylinders, start=1):
+        for k, cyl in enumerate(body.cylinders, start=1):
             x0, d = alg.vec(cyl.start), alg.vec(cyl.d)
             inv_l2 = alg.to_trig(1 / cyl.length2)
             u0 = vec_add(vec_sub(vl, cur), cross(w, x0))
@@ -245,7 +244,7 @@ def _drag(ex, alg: Algebra, rec, group):
                 wsym = sp.Symbol(f"W{tag}", real=True)
                 defs[wsym] = alg.to_expr(wax, group)
                 kax = rho * cyl.cf * sp.pi * cyl.diameter / (2 * cyl.length2)
-            for j in range(i + 1):
+            for j in support:
                 wj, vj = cols[j][:3], cols[j][3:]
                 p_j = vec_add(vj, cross(wj, x0))
                 q_j = cross(wj, d)

@@ -3,16 +3,19 @@ exact multiple of ``pi``, the kept parameters ``sympy.Symbol``s.
 
 This mirrors the engine's loader (``crates/hydroarm/src/io/mod.rs``) and model
 (``crates/hydroarm/src/model.rs``) field for field: the same defaults, the same D-H splits
-``pre . J(q + offset) . post``, the same per-body inertias, weights and buoyancies. The file
-has already been validated by the engine (the ``Arm`` exists), so nothing is re-checked here
-but what only the symbolic layer needs (which fields can be kept as symbols).
+``pre . J(q + offset) . post``, the same kinematic tree (each ``[[link]]`` hangs from its
+``parent``; a ``fixed`` link is merged into its parent's body through its placement, and what
+hangs from it hangs from that body with the placement composed), the same named frames, the
+same per-body inertias, weights and buoyancies. The file has already been validated by the
+engine (the ``Arm`` exists), so nothing is re-checked here but what only the symbolic layer
+needs (which fields can be kept as symbols).
 """
 
 from __future__ import annotations
 
 import re
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import sympy as sp
 
@@ -48,6 +51,10 @@ class Pose:
     def then(self, other: "Pose") -> "Pose":
         return Pose(self.r * other.r, self.p + self.r * other.p)
 
+    def apply(self, x: sp.Matrix) -> sp.Matrix:
+        """A point of the child frame in the parent frame."""
+        return self.r * x + self.p
+
     @staticmethod
     def rot(r: sp.Matrix) -> "Pose":
         return Pose(r, sp.zeros(3, 1))
@@ -60,11 +67,15 @@ class Pose:
 @dataclass
 class Joint:
     name: str
-    kind: str  # "revolute" or "prismatic"
+    kind: str  # "revolute", "continuous" (revolute without limits) or "prismatic"
     pre: Pose
     axis: sp.Matrix
     offset: sp.Expr
     post: Pose
+
+    @property
+    def revolute(self) -> bool:
+        return self.kind != "prismatic"
 
 
 @dataclass
@@ -75,15 +86,22 @@ class Cylinder:
     cd: sp.Expr
     ca: sp.Expr
     cf: sp.Expr
+    #: ``|end - start|^2``, from the file's ends (a placement does not change it, and keeps
+    #: it rational where the rotated ends are not)
+    length2: sp.Expr = None
+
+    def __post_init__(self):
+        if self.length2 is None:
+            d = self.d
+            self.length2 = (d.T * d)[0]
 
     @property
     def d(self) -> sp.Matrix:
         return self.end - self.start
 
-    @property
-    def length2(self) -> sp.Expr:
-        d = self.d
-        return (d.T * d)[0]
+    def placed(self, x: Pose) -> "Cylinder":
+        """The same cylinder in the parent frame of ``x``."""
+        return replace(self, start=x.apply(self.start).applyfunc(sp.expand), end=x.apply(self.end).applyfunc(sp.expand))
 
     @property
     def length(self) -> sp.Expr:
@@ -96,6 +114,8 @@ class Cylinder:
 
 @dataclass
 class Link:
+    """One ``[[link]]`` table, in its own frame."""
+
     name: str
     mass: sp.Expr
     com: sp.Matrix
@@ -113,21 +133,55 @@ class Payload:
     volume: sp.Expr
     cob: sp.Matrix
 
+    @property
+    def first_moment_volume(self) -> sp.Matrix:
+        return self.volume * self.cob
+
+
+@dataclass
+class Body:
+    """What one joint moves: its link and the fixed links merged into it (``parts``, each
+    ``(placement in the body frame, Link)``, the body's own link first, at the identity), and
+    all their cylinders in the body frame, in that order."""
+
+    name: str
+    parts: list
+    cylinders: list
+
+    def merge(self, x: Pose, link: Link) -> None:
+        self.parts.append((x, link))
+        self.cylinders += [c.placed(x) for c in link.cylinders]
+
 
 @dataclass
 class ExactArm:
-    """An arm as exact SymPy data, base to tip."""
+    """An arm as exact SymPy data: a tree of bodies, numbered so that ``parents[i] < i``."""
 
     name: str
-    joints: list
-    links: list
-    tool: Pose
+    joints: list  # one per body: the joint that moves it, its placement in the parent body
+    parents: list  # the parent body of each body, -1 for the base
+    bodies: list
+    frames: dict  # every named frame (bodies, fixed links, "tool", [[frame]]s, "base"): (body, Pose in it), body -1 the base
+    payload_frame: str
     payload: Payload | None
     gravity: sp.Matrix
     density: sp.Expr | None  # None: dry
     current: sp.Matrix
     kept: dict  # path -> Symbol
     notes: list
+
+    @property
+    def tool(self) -> Pose:
+        """The tool frame, in the frame of its body."""
+        return self.frames["tool"][1]
+
+    def support(self, i: int) -> list:
+        """The bodies from the base to body ``i`` (whose joints move it), ``i`` last."""
+        out = []
+        while i >= 0:
+            out.append(i)
+            i = self.parents[i]
+        return out[::-1]
 
 
 def rigid_inertia(m, c: sp.Matrix, ic: sp.Matrix) -> sp.Matrix:
@@ -170,7 +224,7 @@ class _Numbers:
         r"|fluid\.(density|current\[[1-3]\])"
         r"|link\[\d+\]\.(mass|a|d|com\[[1-3]\]|inertia\[[1-3]\]\[[1-3]\]|volume|cob\[[1-3]\]"
         r"|cylinders\[\d+\]\.(diameter|cd|ca|cf))"
-        r"|tool\.(a|d)"
+        r"|(tool|frame\[\d+\])\.(a|d)"
         r"|payload\.(mass|volume|com\[[1-3]\]|cob\[[1-3]\]|inertia\[[1-3]\]\[[1-3]\]))$"
     )
 
@@ -266,7 +320,8 @@ def _general_rotation(entry: dict) -> sp.Matrix:
 
 
 def _dh_row(convention: str, kind: str, a, alpha, d, theta):
-    """``(pre, axis, offset, post)`` of ``Joint::mdh`` / ``Joint::dh``."""
+    """``(pre, axis, offset, post)`` of ``Joint::mdh`` / ``Joint::dh`` (``kind``: "revolute"
+    or "prismatic", the way the joint moves)."""
     z = sp.Matrix([0, 0, 1])
     if convention == "mdh":
         base = Pose.rot(rot_x(alpha)).then(Pose.trans(a, 0, 0))
@@ -277,6 +332,81 @@ def _dh_row(convention: str, kind: str, a, alpha, d, theta):
     if kind == "revolute":
         return Pose(), z, theta, Pose.trans(0, 0, d).then(tail)
     return Pose.rot(rot_z(theta)), z, d, tail
+
+
+def _placement(convention: str, path: str, entry: dict, num: "_Numbers") -> Pose:
+    """A fixed placement (a fixed link, the tool, a ``[[frame]]``): the D-H row at ``q = 0``
+    (``theta`` its angle), or ``origin``/``rpy``."""
+    if convention in ("mdh", "dh"):
+        a, d = num(f"{path}.a", entry.get("a", 0)), num(f"{path}.d", entry.get("d", 0))
+        pre, _, offset, post = _dh_row(convention, "revolute", a, _angle(entry, "alpha"), d, _angle(entry, "theta"))
+        return pre.then(Pose.rot(rot_z(offset))).then(post)
+    return Pose(_general_rotation(entry), sp.Matrix(entry.get("origin", [0, 0, 0])))
+
+
+def _joint(convention: str, path: str, entry: dict, num: "_Numbers", name: str, kind: str) -> Joint:
+    motion = "prismatic" if kind == "prismatic" else "revolute"
+    if convention in ("mdh", "dh"):
+        a = num(f"{path}.a", entry.get("a", 0))
+        d = num(f"{path}.d", entry.get("d", 0))
+        pre, axis, offset, post = _dh_row(convention, motion, a, _angle(entry, "alpha"), d, _angle(entry, "theta"))
+    else:
+        pre = Pose(_general_rotation(entry), sp.Matrix(entry.get("origin", [0, 0, 0])))
+        axis = sp.Matrix(entry.get("axis", [0, 0, 1]))
+        axis = axis / sp.sqrt((axis.T * axis)[0])
+        offset, post = sp.Integer(0), Pose()
+    return Joint(name, kind, pre, axis, offset, post)
+
+
+def _link(i: int, entry: dict, num: "_Numbers", notes: list) -> Link:
+    """The ``i``-th ``[[link]]`` in its own frame (a fixed link may leave out mass and inertia)."""
+    pre_key = f"link[{i}]"
+    cyls = []
+    for k, c in enumerate(entry.get("cylinders", []), start=1):
+        cp = f"{pre_key}.cylinders[{k}]"
+        cd = c.get("cd", sp.Rational("1.2"))
+        if isinstance(cd, str):
+            # Cd(Re, L/D) from DNV's tables has no closed form: keep it as a symbol
+            sym = num.symbols.get(f"{cp}.cd") or num.shortcuts.get("cd") or sp.Symbol(f"C_d_{i}{k}", positive=True)
+            num.symbols.setdefault(f"{cp}.cd", sym)
+            notes.append(f"{cp}.cd = \"dnv\" (Cd from the Reynolds number) is kept as the symbol {sym}")
+            cd_value = sym
+            num.used.add(f"{cp}.cd")
+        else:
+            cd_value = num.coefficient(f"{cp}.cd", "cd", cd)
+        cyls.append(
+            Cylinder(
+                start=sp.Matrix(c["from"]),
+                end=sp.Matrix(c["to"]),
+                diameter=num(f"{cp}.diameter", c["diameter"]),
+                cd=cd_value,
+                ca=num.coefficient(f"{cp}.ca", "ca", c.get("ca", 1)),
+                cf=num.coefficient(f"{cp}.cf", "cf", c.get("cf", 0)),
+            )
+        )
+    com = num.vec(f"{pre_key}.com", entry.get("com"))
+    vol_cyl = sum((c.volume for c in cyls), sp.Integer(0))
+    moment_cyl = sum((c.volume * (c.start + c.end) / 2 for c in cyls), sp.zeros(3, 1))
+    if "volume" in entry:
+        volume = num(f"{pre_key}.volume", entry["volume"])
+    else:
+        volume = vol_cyl
+    if "cob" in entry:
+        cob = num.vec(f"{pre_key}.cob", entry["cob"])
+        first = volume * cob
+    elif "volume" in entry:
+        first = volume * (moment_cyl / vol_cyl if cyls else com)
+    else:
+        first = moment_cyl
+    return Link(
+        name=entry.get("name", f"link{i}"),
+        mass=num(f"{pre_key}.mass", entry.get("mass", 0)),
+        com=com,
+        inertia=num.mat(f"{pre_key}.inertia", entry.get("inertia", [[0] * 3] * 3)),
+        cylinders=cyls,
+        volume=volume,
+        first_moment_volume=first.applyfunc(sp.radsimp),
+    )
 
 
 def exact_arm(arm, keep=None) -> ExactArm:
@@ -295,81 +425,38 @@ def exact_arm(arm, keep=None) -> ExactArm:
     else:
         gravity = sp.Matrix([0, 0, -num("model.gravity", g)])
 
-    joints, links = [], []
+    # frames[name] = (body, placement in the body frame); a fixed link's frame is placed in
+    # its parent's body, and what hangs from it hangs from that body: X = X_parent . X_L
+    frames: dict = {"base": (-1, Pose())}
+    joints, parents, bodies = [], [], []
+    last = "base"
     for i, entry in enumerate(doc["link"], start=1):
         pre_key = f"link[{i}]"
         kind = entry.get("joint", "revolute")
-        name = entry.get("name", f"joint{i}")
-        if convention in ("mdh", "dh"):
-            a = num(f"{pre_key}.a", entry.get("a", 0))
-            d = num(f"{pre_key}.d", entry.get("d", 0))
-            pre, axis, offset, post = _dh_row(convention, kind, a, _angle(entry, "alpha"), d, _angle(entry, "theta"))
+        name = entry.get("name", f"link{i}")
+        body, at = frames[entry.get("parent", last)]
+        link = _link(i, entry, num, notes)
+        if kind == "fixed":
+            x = at.then(_placement(convention, pre_key, entry, num))
+            frames[name] = (body, x)
+            if body >= 0:  # on the base it moves nothing
+                bodies[body].merge(x, link)
         else:
-            pre = Pose(_general_rotation(entry), sp.Matrix(entry.get("origin", [0, 0, 0])))
-            axis = sp.Matrix(entry.get("axis", [0, 0, 1]))
-            axis = axis / sp.sqrt((axis.T * axis)[0])
-            offset, post = sp.Integer(0), Pose()
-        joints.append(Joint(name, kind, pre, axis, offset, post))
-
-        cyls = []
-        for k, c in enumerate(entry.get("cylinders", []), start=1):
-            cp = f"{pre_key}.cylinders[{k}]"
-            cd = c.get("cd", sp.Rational("1.2"))
-            if isinstance(cd, str):
-                # Cd(Re, L/D) from DNV's tables has no closed form: keep it as a symbol
-                sym = num.symbols.get(f"{cp}.cd") or num.shortcuts.get("cd") or sp.Symbol(f"C_d_{i}{k}", positive=True)
-                num.symbols.setdefault(f"{cp}.cd", sym)
-                notes.append(f"{cp}.cd = \"dnv\" (Cd from the Reynolds number) is kept as the symbol {sym}")
-                cd_value = sym
-                num.used.add(f"{cp}.cd")
-            else:
-                cd_value = num.coefficient(f"{cp}.cd", "cd", cd)
-            cyls.append(
-                Cylinder(
-                    start=sp.Matrix(c["from"]),
-                    end=sp.Matrix(c["to"]),
-                    diameter=num(f"{cp}.diameter", c["diameter"]),
-                    cd=cd_value,
-                    ca=num.coefficient(f"{cp}.ca", "ca", c.get("ca", 1)),
-                    cf=num.coefficient(f"{cp}.cf", "cf", c.get("cf", 0)),
-                )
-            )
-        com = num.vec(f"{pre_key}.com", entry.get("com"))
-        vol_cyl = sum((c.volume for c in cyls), sp.Integer(0))
-        moment_cyl = sum((c.volume * (c.start + c.end) / 2 for c in cyls), sp.zeros(3, 1))
-        if "volume" in entry:
-            volume = num(f"{pre_key}.volume", entry["volume"])
-        else:
-            volume = vol_cyl
-        if "cob" in entry:
-            cob = num.vec(f"{pre_key}.cob", entry["cob"])
-            first = volume * cob
-        elif "volume" in entry:
-            first = volume * (moment_cyl / vol_cyl if cyls else com)
-        else:
-            first = moment_cyl
-        links.append(
-            Link(
-                name=entry.get("name", f"link{i}"),
-                mass=num(f"{pre_key}.mass", entry["mass"]),
-                com=com,
-                inertia=num.mat(f"{pre_key}.inertia", entry["inertia"]),
-                cylinders=cyls,
-                volume=volume,
-                first_moment_volume=first.applyfunc(sp.radsimp),
-            )
-        )
+            joint = _joint(convention, pre_key, entry, num, entry.get("name", f"joint{i}"), kind)
+            joint.pre = at.then(joint.pre)
+            frames[name] = (len(bodies), Pose())
+            joints.append(joint)
+            parents.append(body)
+            bodies.append(Body(name, [], []))
+            bodies[-1].merge(Pose(), link)
+        last = name
 
     t = doc.get("tool")
-    if t is None:
-        tool = Pose()
-    elif convention in ("mdh", "dh"):
-        pre, axis, offset, post = _dh_row(
-            convention, "revolute", num("tool.a", t.get("a", 0)), _angle(t, "alpha"), num("tool.d", t.get("d", 0)), _angle(t, "theta")
-        )
-        tool = pre.then(Pose.rot(rot_z(offset))).then(post)
-    else:
-        tool = Pose(_general_rotation(t), sp.Matrix(t.get("origin", [0, 0, 0])))
+    body, at = frames[(t or {}).get("parent", last)]
+    frames["tool"] = (body, at.then(_placement(convention, "tool", t, num)) if t is not None else at)
+    for k, f in enumerate(doc.get("frame", []), start=1):
+        body, at = frames[f.get("parent", last)]
+        frames[f["name"]] = (body, at.then(_placement(convention, f"frame[{k}]", f, num)))
 
     p = arm.payload()
     payload = None
@@ -382,6 +469,7 @@ def exact_arm(arm, keep=None) -> ExactArm:
             volume=num("payload.volume", p["volume"]),
             cob=num.vec("payload.cob", p["cob"]),
         )
+    payload_frame = (p or {}).get("frame") or doc.get("payload", {}).get("frame", "tool")
 
     fluid = arm.fluid
     density, current = None, sp.zeros(3, 1)
@@ -394,8 +482,10 @@ def exact_arm(arm, keep=None) -> ExactArm:
     return ExactArm(
         name=model.get("name", "arm"),
         joints=joints,
-        links=links,
-        tool=tool,
+        parents=parents,
+        bodies=bodies,
+        frames=frames,
+        payload_frame=payload_frame,
         payload=payload,
         gravity=gravity,
         density=density,

@@ -1,5 +1,6 @@
 """The engine's Newton–Euler recursion (``crates/hydroarm/src/algo/rnea.rs``), run over exact
-trigonometric polynomials (:mod:`._trig`).
+trigonometric polynomials (:mod:`._trig`), over the tree: velocities from each body's parent
+outwards, forces back into each body's parent.
 
 Generators of the polynomial part, in this order: the kept parameters, irrational constants
 (``pi``, square roots of cylinder lengths), prismatic joint positions, joint rates, joint
@@ -26,7 +27,7 @@ class Algebra:
     def __init__(self, arm: ExactArm, q, qd, qdd, constants_from):
         self.q, self.qd, self.qdd = q, qd, qdd
         n = len(arm.joints)
-        self.revolute = [j.kind == "revolute" for j in arm.joints]
+        self.revolute = [j.revolute for j in arm.joints]
         # angles
         self.angle_values: list = []  # SymPy value of each angle
         self.angle_of_joint: dict[int, int] = {}
@@ -224,26 +225,27 @@ def constants_of(arm: ExactArm, bodies) -> list:
 
 
 def body_terms(arm: ExactArm) -> list:
-    """Per body, SymPy: ``rigid_total`` (link + payload), ``added``, ``inertia`` (their sum),
-    net mass and first moment (weight minus displaced fluid), as ``BodyDynamics``."""
+    """Per body, SymPy: ``rigid_total`` (its link, the fixed links merged into it, the payload
+    where its frame is on this body), ``added``, ``inertia`` (their sum), net mass and first
+    moment (weight minus displaced fluid), as ``BodyDynamics``."""
     rho = arm.density if arm.density is not None else sp.Integer(0)
-    n = len(arm.joints)
+    held, at = arm.frames[arm.payload_frame] if arm.payload is not None else (-1, None)
     out = []
-    for i, link in enumerate(arm.links):
-        rigid = rigid_inertia(link.mass, link.com, link.inertia)
+    for i, body in enumerate(arm.bodies):
+        parts = body.parts + ([(at, arm.payload)] if i == held else [])
+        # each part (mass m, centre c, inertia Ic, volume V, first moment V b) placed by x = (R, p):
+        # I += I(m, R c + p, R Ic R^T) ;  net = (m - rho V, m (R c + p) - rho (R V b + V p))
+        rigid = sp.zeros(6, 6)
+        net_m, net_h = sp.Integer(0), sp.zeros(3, 1)
+        for x, part in parts:
+            c_body = x.apply(part.com)
+            rigid += rigid_inertia(part.mass, c_body, x.r * part.inertia * x.r.T)
+            net_m += part.mass - rho * part.volume
+            net_h += part.mass * c_body - rho * (x.r * part.first_moment_volume + part.volume * x.p)
         added = sp.zeros(6, 6)
         if arm.density is not None:
-            for c in link.cylinders:
+            for c in body.cylinders:
                 added += cylinder_added_mass(c, rho)
-        net_m = link.mass - rho * link.volume
-        net_h = link.mass * link.com - rho * link.first_moment_volume
-        if i == n - 1 and arm.payload is not None:
-            p, t = arm.payload, arm.tool
-            c_body = t.r * p.com + t.p
-            rigid = rigid + rigid_inertia(p.mass, c_body, t.r * p.inertia * t.r.T)
-            b_body = t.r * p.cob + t.p
-            net_m += p.mass - rho * p.volume
-            net_h += p.mass * c_body - rho * p.volume * b_body
         rigid = rigid.applyfunc(sp.expand)
         added = added.applyfunc(sp.expand)
         out.append(
@@ -288,13 +290,14 @@ def rnea(arm: ExactArm, alg: Algebra, bodies) -> Recursion:
     """``tau = D qdd + H + gamma G`` (no drag) for every joint, over Trig."""
     n = len(arm.joints)
     zero = alg.const(0)
-    v = [zero] * 6
-    a = [zero] * 6
-    g = [alg.to_trig(x) * alg.gen(alg.gamma_gen) for x in arm.gravity]
-    c = [zero] * 3 + alg.vec(arm.current)
+    # the base: at rest (v, a = 0), gravity and the current in its frame
+    g0 = [alg.to_trig(x) * alg.gen(alg.gamma_gen) for x in arm.gravity]
+    base = ([zero] * 6, [zero] * 6, g0, [zero] * 3 + alg.vec(arm.current))
     wet = arm.density is not None
-    xs, fs, vs, cs, ss = [], [], [], [], []
+    xs, fs, vs, acs, gs, cs, ss = [], [], [], [], [], [], []
     for i, joint in enumerate(arm.joints):
+        par = arm.parents[i]
+        v, a, g, c = base if par < 0 else (vs[par], acs[par], gs[par], cs[par])
         # X_i = pre . J(q_i) . post ;  S_i = post.motion_to_child([u; 0] or [0; u])
         pre = (alg.mat(joint.pre.r), alg.vec(joint.pre.p))
         post = (alg.mat(joint.post.r), alg.vec(joint.post.p))
@@ -302,12 +305,12 @@ def rnea(arm: ExactArm, alg: Algebra, bodies) -> Recursion:
         axis = alg.vec(joint.axis)
         sj = axis + [zero] * 3 if alg.revolute[i] else [zero] * 3 + axis
         s = motion_to_child(post[0], post[1], sj)
-        # v_i = X_i v_{i-1} + S_i qd_i ;  a_i = X_i a_{i-1} + S_i qdd_i + v_i xm S_i qd_i
+        # v_i = X_i v_parent(i) + S_i qd_i ;  a_i = X_i a_parent(i) + S_i qdd_i + v_i xm S_i qd_i
         qd_i, qdd_i = alg.gen(alg.qd_gen[i]), alg.gen(alg.qdd_gen[i])
         vj = [x * qd_i for x in s]
         v = vec_add(motion_to_child(r, p, v), vj)
         a = vec_add(vec_add(motion_to_child(r, p, a), [x * qdd_i for x in s]), cross_motion(v, vj))
-        # g_i = R^T g_{i-1} ;  c_i = X_i c_{i-1}
+        # g_i = R^T g_parent(i) ;  c_i = X_i c_parent(i)
         g = matTvec(r, g)
         c = motion_to_child(r, p, c)
         body = bodies[i]
@@ -321,14 +324,17 @@ def rnea(arm: ExactArm, alg: Algebra, bodies) -> Recursion:
         xs.append((r, p))
         fs.append(f)
         vs.append(v)
+        acs.append(a)
+        gs.append(g)
         cs.append(c)
         ss.append(s)
     tau = [zero] * n
     for i in range(n - 1, -1, -1):
-        # tau_i = S_i . f_i ;  f_{i-1} += X_i^T f_i
+        # tau_i = S_i . f_i ;  f_parent(i) += X_i^T f_i
         tau[i] = sum((ss[i][k] * fs[i][k] for k in range(6)), zero)
-        if i > 0:
-            fs[i - 1] = vec_add(fs[i - 1], force_to_parent(xs[i][0], xs[i][1], fs[i]))
+        par = arm.parents[i]
+        if par >= 0:
+            fs[par] = vec_add(fs[par], force_to_parent(xs[i][0], xs[i][1], fs[i]))
     return Recursion(alg, tau, vs, cs)
 
 
