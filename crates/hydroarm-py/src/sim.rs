@@ -1,7 +1,8 @@
 //! `_core.simulate(arm, spec, progress=None)`: the rollout of `hydroarm::sim`, with the spec
 //! given as a dict shaped like the model file's `[simulation]` table.
 
-use hydroarm::sim::{simulate as run, SimulationSpec, Trajectory, BREAKDOWN_NAMES};
+use hydroarm::io::SimulationSpec;
+use hydroarm::sim::{simulate as run, Trajectory, BREAKDOWN_NAMES};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;

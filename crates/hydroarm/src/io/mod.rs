@@ -5,6 +5,7 @@
 
 mod locate;
 mod schema;
+pub mod simulation;
 
 use std::path::Path;
 
@@ -14,6 +15,7 @@ use crate::joint::{Joint, JointKind};
 use crate::model::{FrameSpec, Link, LinkSpec, Model, Payload};
 use crate::spatial::{Mat3, Pose, Vec3};
 
+pub use simulation::SimulationSpec;
 pub use schema::{
     CdSpec, CylinderSection, FileSchema, FluidSection, FrameSection, GravitySpec, LinkSection, PayloadSection,
     ToolSection,

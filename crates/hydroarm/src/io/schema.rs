@@ -20,8 +20,8 @@ pub struct FileSchema {
     pub tool: Option<ToolSection>,
     /// `[payload]`
     pub payload: Option<PayloadSection>,
-    /// `[simulation]`: the defaults of `hydroarm simulate` (checked by `sim::SimulationSpec`).
-    pub simulation: Option<crate::sim::SimulationSpec>,
+    /// `[simulation]`: the defaults of `hydroarm simulate` (checked by [`SimulationSpec`](super::SimulationSpec)).
+    pub simulation: Option<super::SimulationSpec>,
 }
 
 /// `gravity = 9.81` (along -z of the base) or `gravity = [gx, gy, gz]` (base frame).

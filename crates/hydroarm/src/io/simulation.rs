@@ -20,13 +20,12 @@
 
 use serde::Deserialize;
 
-use super::control::{Actuator, Controller, Law, ModelChoice};
-use super::reference::{Reference, Sine};
-use super::{Integrator, Simulation};
 use crate::algo::crba::crba_unchecked;
-use crate::error::{Error, Result};
 use crate::algo::Data;
+use crate::error::{Error, Result};
 use crate::model::Model;
+use crate::sim::{check_actuators, check_reference};
+use crate::sim::{Actuator, Controller, Integrator, Law, ModelChoice, Reference, Simulation, Sine};
 
 /// A number for every joint, or one per joint.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -202,7 +201,7 @@ impl SimulationSpec {
             None => return Err(Error::value("reference", "missing: give a reference (kind = \"sine\", \"sines\", \"quintic\" or \"waypoints\")")),
             Some(r) => build_reference(r, n)?,
         };
-        super::check_reference(&reference)?;
+        check_reference(&reference)?;
         let a = self.actuator.clone().unwrap_or_default();
         let get = |name: &str, v: &Option<PerJoint>, default: f64| -> Result<Vec<f64>> {
             v.as_ref().map_or(Ok(vec![default; n]), |p| p.expand(&format!("actuator.{name}"), n))
@@ -222,7 +221,7 @@ impl SimulationSpec {
                 speed_limit: sl[i],
             })
             .collect();
-        super::check_actuators(&actuators)?;
+        check_actuators(&actuators)?;
         let c = self.controller.clone().unwrap_or_default();
         let law = match choose("controller.kind", c.kind.as_deref(), "pd_feedforward", &["pd_feedforward", "computed_torque", "pid"])? {
             "pd_feedforward" => Law::PdFeedforward,

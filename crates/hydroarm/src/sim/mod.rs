@@ -29,14 +29,13 @@
 mod control;
 mod integrate;
 mod reference;
-mod spec;
 
 pub use control::{Actuator, Controller, Law, ModelChoice};
 pub use reference::{Reference, Sine, Spline};
-pub use spec::SimulationSpec;
 
 use crate::algo::aba::aba_unchecked;
-use crate::algo::{torque_terms, TERM_NAMES};
+use crate::algo::terms::torque_terms_into;
+use crate::algo::TERM_NAMES;
 use crate::error::{Error, Result};
 use crate::algo::Data;
 use crate::model::Model;
@@ -182,7 +181,7 @@ impl Simulation {
 }
 
 /// Check the drives' values, naming the field and the joint (counted from 1).
-fn check_actuators(actuators: &[Actuator]) -> Result<()> {
+pub(crate) fn check_actuators(actuators: &[Actuator]) -> Result<()> {
     for (i, a) in actuators.iter().enumerate() {
         let fields = [
             ("gear_ratio", a.gear_ratio, true),
@@ -207,7 +206,7 @@ fn check_actuators(actuators: &[Actuator]) -> Result<()> {
     Ok(())
 }
 
-fn check_reference(r: &Reference) -> Result<()> {
+pub(crate) fn check_reference(r: &Reference) -> Result<()> {
     let finite = |arg: &str, xs: &[f64]| -> Result<()> {
         match xs.iter().position(|x| !x.is_finite()) {
             Some(i) => Err(Error::value(arg, format!("entry {i} is not finite"))),
@@ -279,6 +278,8 @@ struct Plant<'a> {
     armature: Vec<f64>,
     u: Vec<f64>,
     tau: Vec<f64>,
+    /// The torque breakdown of one sample, `7 × n` (when it is recorded).
+    parts: Vec<f64>,
 }
 
 impl Rhs for Plant<'_> {
@@ -340,6 +341,7 @@ pub fn simulate(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn F
         armature: sim.actuators.iter().map(Actuator::armature).collect(),
         u: vec![0.0; n],
         tau: vec![0.0; n],
+        parts: vec![0.0; TERM_NAMES.len() * n],
     };
     let mut out = Trajectory {
         dof: n,
@@ -497,8 +499,9 @@ fn record(
     out.qdd_ref.extend_from_slice(qddr);
     if sim.record_terms {
         // τ = Σ_k τ^k(q, q̇, q̈) + G² J_m q̈ + τ_f(q̇)
-        let parts = torque_terms(model, &mut plant.data, q, qd, qdd)?;
-        for (k, p) in parts.parts.iter().enumerate() {
+        // (the state is finite: checked above)
+        torque_terms_into(model, &mut plant.data, q, qd, qdd, &mut plant.parts);
+        for (k, p) in plant.parts.chunks_exact(n).enumerate() {
             out.terms[k].extend_from_slice(p);
         }
         let base = TERM_NAMES.len();

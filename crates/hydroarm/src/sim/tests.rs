@@ -2,6 +2,7 @@
 //! the breakdown sums to the torque, the references are smooth, divergence is reported.
 
 use super::*;
+use crate::io::SimulationSpec;
 use crate::algo::aba::aba_unchecked;
 use crate::algo::crba::crba_unchecked;
 use crate::algo::kinematics::kinematics;
@@ -340,7 +341,7 @@ fn spec_defaults_and_errors() {
     assert!(toml::from_str::<SimulationSpec>("[reference]\nkind = \"sine\"\namplitude = 1.0\nfrequency = 1.0\nphaze = 0.0").is_err());
 }
 
-use spec::PerJoint as PerJointAlias;
+use crate::io::simulation::PerJoint as PerJointAlias;
 
 #[test]
 fn the_model_files_simulation_table_is_checked_at_load() {
