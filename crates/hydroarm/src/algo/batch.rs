@@ -10,7 +10,7 @@
 use rayon::prelude::*;
 
 use super::forces::Terms;
-use super::rnea::rnea_t;
+use super::rnea::rnea_tree;
 use super::Data;
 use crate::error::{Error, Result};
 use crate::model::Model;
@@ -24,16 +24,20 @@ const BLOCK_ROWS: usize = 512;
 /// blocks of [`BLOCK_ROWS`]: on the calling thread when there is one thread or one block
 /// (handing the work to a pool thread that has been idle, and may wake on another core,
 /// costs more than it gives), else in parallel.
-fn blocks<F>(rows: usize, m: usize, out: &mut [f64], run: F) -> Result<()>
+/// Each worker gets one workspace from `init`.
+fn blocks<W, I, F>(rows: usize, m: usize, out: &mut [f64], init: I, run: F) -> Result<()>
 where
-    F: Fn(usize, usize, &mut [f64]) -> Result<()> + Sync,
+    I: Fn() -> W + Sync + Send,
+    W: Send,
+    F: Fn(&mut W, usize, usize, &mut [f64]) -> Result<()> + Sync,
 {
     let threads = rayon::current_num_threads();
     if threads == 1 || rows <= BLOCK_ROWS {
-        return out.chunks_mut(m * BLOCK_ROWS).enumerate().try_for_each(|(b, o)| run(b, BLOCK_ROWS, o));
+        let mut w = init();
+        return out.chunks_mut(m * BLOCK_ROWS).enumerate().try_for_each(|(b, o)| run(&mut w, b, BLOCK_ROWS, o));
     }
     let block = BLOCK_ROWS.min(rows.div_ceil(threads).max(1));
-    out.par_chunks_mut(m * block).enumerate().try_for_each(|(b, o)| run(b, block, o))
+    out.par_chunks_mut(m * block).enumerate().try_for_each_init(init, |w, (b, o)| run(w, b, block, o))
 }
 
 /// Apply `f(data, row_k_of_each_input, out_row)` to every row, in parallel.
@@ -60,13 +64,13 @@ where
         return Ok(());
     }
     // each block through one workspace
-    blocks(rows, m, out, |b, block, out_block| {
-        let (mut data, mut rows_k) = (Data::new(model), Vec::with_capacity(inputs.len()));
+    let init = || (Data::new(model), Vec::with_capacity(inputs.len()));
+    blocks(rows, m, out, init, |(data, rows_k), b, block, out_block| {
         for (r, out_k) in out_block.chunks_mut(m).enumerate() {
             let k = b * block + r;
             rows_k.clear();
             rows_k.extend(inputs.iter().map(|(_, x, w)| &x[k * w..(k + 1) * w]));
-            f(&mut data, &rows_k, out_k).map_err(|e| match e {
+            f(data, rows_k, out_k).map_err(|e| match e {
                 Error::Value { arg, message } => Error::Value { arg: format!("{arg}[{k}]"), message },
                 other => other,
             })?;
@@ -96,13 +100,14 @@ fn check_batch(model: &Model, inputs: &[(&str, &[f64])], out: &[f64]) -> Result<
     Ok(rows)
 }
 
-/// RNEA on the rows of one block, `T::LANES` at a time.
+/// RNEA on the rows of one block, `T::LANES` at a time, on a chain (`CHAIN`) or any tree.
+/// (One shape per compiled kernel: both in one function would double its code and spill.)
 #[inline(always)]
-fn rnea_block<T: Real>(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: Terms, out: &mut [f64]) {
+fn rnea_block<T: Real, const CHAIN: bool>(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: Terms, out: &mut [f64]) {
     let n = model.nv();
     let w = T::LANES;
     let rows = out.len() / n;
-    let mut data = Data::<T>::new(model);
+    let mut data = Data::<T>::for_rnea(model);
     let (mut lq, mut lqd, mut lqdd) = (vec![T::zero(); n], vec![T::zero(); n], vec![T::zero(); n]);
     let mut pad = (vec![0.0; w * n], vec![0.0; w * n], vec![0.0; w * n]);
     for r0 in (0..rows).step_by(w) {
@@ -129,7 +134,7 @@ fn rnea_block<T: Real>(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms:
                 lqdd[j] = T::from_fn(|k| *gqdd.get_unchecked(k * n + j));
             }
         }
-        rnea_t::<T, true>(model, &mut data, &lq, &lqd, &lqdd, |_| None, terms);
+        rnea_tree::<T, true, CHAIN>(model, &mut data, &lq, &lqd, &lqdd, |_| None, terms);
         let out = &mut out[r0 * n..(r0 + w).min(rows) * n];
         for (k, row) in out.chunks_exact_mut(n).enumerate() {
             for (o, t) in row.iter_mut().zip(&data.tau) {
@@ -141,14 +146,14 @@ fn rnea_block<T: Real>(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms:
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
-unsafe fn rnea_block_w8(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: Terms, out: &mut [f64]) {
-    rnea_block::<F64x8>(model, q, qd, qdd, terms, out)
+unsafe fn rnea_block_w8<const CHAIN: bool>(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: Terms, out: &mut [f64]) {
+    rnea_block::<F64x8, CHAIN>(model, q, qd, qdd, terms, out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn rnea_block_w4(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: Terms, out: &mut [f64]) {
-    rnea_block::<F64x4>(model, q, qd, qdd, terms, out)
+unsafe fn rnea_block_w4<const CHAIN: bool>(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: Terms, out: &mut [f64]) {
+    rnea_block::<F64x4, CHAIN>(model, q, qd, qdd, terms, out)
 }
 
 /// RNEA of the parts selected by `terms` (no external wrenches) on `N` states: `q`, `qd`,
@@ -172,17 +177,23 @@ pub fn rnea_batch(
     if rows == 0 {
         return Ok(());
     }
-    blocks(rows, n, out, |b, block, out| {
+    blocks(rows, n, out, || (), |_, b, block, out| {
         let span = b * block * n..b * block * n + out.len();
         let (q, qd, qdd) = (&q[span.clone()], &qd[span.clone()], &qdd[span]);
-        match width {
-            Width::W1 => rnea_block::<f64>(model, q, qd, qdd, terms, out),
-            Width::W2 => rnea_block::<F64x2>(model, q, qd, qdd, terms, out),
+        match (width, model.chain) {
+            (Width::W1, true) => rnea_block::<f64, true>(model, q, qd, qdd, terms, out),
+            (Width::W1, false) => rnea_block::<f64, false>(model, q, qd, qdd, terms, out),
+            (Width::W2, true) => rnea_block::<F64x2, true>(model, q, qd, qdd, terms, out),
+            (Width::W2, false) => rnea_block::<F64x2, false>(model, q, qd, qdd, terms, out),
             // SAFETY: `width` is at most `Width::widest()`, which checked the CPU features.
             #[cfg(target_arch = "x86_64")]
-            Width::W4 => unsafe { rnea_block_w4(model, q, qd, qdd, terms, out) },
+            (Width::W4, true) => unsafe { rnea_block_w4::<true>(model, q, qd, qdd, terms, out) },
             #[cfg(target_arch = "x86_64")]
-            Width::W8 => unsafe { rnea_block_w8(model, q, qd, qdd, terms, out) },
+            (Width::W4, false) => unsafe { rnea_block_w4::<false>(model, q, qd, qdd, terms, out) },
+            #[cfg(target_arch = "x86_64")]
+            (Width::W8, true) => unsafe { rnea_block_w8::<true>(model, q, qd, qdd, terms, out) },
+            #[cfg(target_arch = "x86_64")]
+            (Width::W8, false) => unsafe { rnea_block_w8::<false>(model, q, qd, qdd, terms, out) },
             #[cfg(not(target_arch = "x86_64"))]
             _ => unreachable!("only x86-64 has wider lanes"),
         }

@@ -100,6 +100,40 @@ impl<T: Real> Data<T> {
     }
 }
 
+impl<T: Real> Data<T> {
+    /// A workspace for [`rnea_t`](super::rnea::rnea_t) alone (a batch's): the slots it fills,
+    /// the others empty.
+    pub(crate) fn for_rnea(model: &Model) -> Self {
+        let n = model.nv();
+        let s6 = vec![S6::zero(); n];
+        Data {
+            xf: vec![Xf::Rz(T::zero(), T::zero()); n],
+            o: vec![],
+            v: s6.clone(),
+            a: s6.clone(),
+            f: s6.clone(),
+            g: vec![V3::zero(); n],
+            current: vec![V3::zero(); n],
+            vr: s6.clone(),
+            drag: s6,
+            c: vec![],
+            ycrb: vec![],
+            yaba: vec![],
+            pa: vec![],
+            u: vec![],
+            d: vec![],
+            uu: vec![],
+            aq: vec![],
+            av: vec![],
+            parts: vec![],
+            tau: vec![T::zero(); n],
+            qdd: vec![],
+            m: vec![],
+            f_base: S6::zero(),
+        }
+    }
+}
+
 impl Data<f64> {
     /// Body `i` in its parent at the `q` the last algorithm ran at.
     pub fn placement(&self, model: &Model, i: usize) -> Pose<f64> {

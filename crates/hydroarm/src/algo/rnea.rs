@@ -25,6 +25,26 @@ pub(crate) fn rnea_t<T: Real, const BATCH: bool>(
     fext: impl Fn(usize) -> Option<S6<T>>,
     terms: Terms,
 ) {
+    // a chain carries each body's quantities to the next in registers
+    if model.chain {
+        rnea_tree::<T, BATCH, true>(model, data, q, qd, qdd, fext, terms)
+    } else {
+        rnea_tree::<T, BATCH, false>(model, data, q, qd, qdd, fext, terms)
+    }
+}
+
+/// [`rnea_t`] for a serial chain (`CHAIN`: `λ(i) = i - 1`) or any tree.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn rnea_tree<T: Real, const BATCH: bool, const CHAIN: bool>(
+    model: &Model,
+    data: &mut Data<T>,
+    q: &[T],
+    qd: &[T],
+    qdd: &[T],
+    fext: impl Fn(usize) -> Option<S6<T>>,
+    terms: Terms,
+) {
     let n = model.nv();
     let drag_after = terms.drag && model.fluid.is_some();
     // In vacuum the weight of every body is its rigid inertia times [0; g], so it can ride in
@@ -42,9 +62,9 @@ pub(crate) fn rnea_t<T: Real, const BATCH: bool>(
         // X_i = X_J(q_i) ;  v_i = X_i v_λ(i) + S_i q̇_i ;  a_i = X_i a_λ(i) + S_i q̈_i + v_i ×m S_i q̇_i
         // (a root hangs from the still base: v_i = S_i q̇_i, a_i = S_i q̈_i, or X_i [0; -g] + S_i q̈_i
         // with gravity in the accelerations)
-        let parent = model.parents[i];
+        let parent = if CHAIN { i.checked_sub(1) } else { model.parents[i] };
         let (vp, ap, gp, up) = match parent {
-            Some(p) if p + 1 == i => (v, a, g, u),
+            _ if CHAIN => (v, a, if i == 0 { g0 } else { g }, if i == 0 { u0.unwrap_or_else(V3::zero) } else { u }),
             Some(p) => (data.v[p], data.a[p], data.g[p], data.current[p]),
             None => (S6::zero(), S6::zero(), g0, u0.unwrap_or_else(V3::zero)),
         };
@@ -81,10 +101,13 @@ pub(crate) fn rnea_t<T: Real, const BATCH: bool>(
             data.vr[i] = S6::new(v.w, v.v - u);
         }
         data.xf[i] = x;
-        data.v[i] = v;
-        data.a[i] = a;
-        data.g[i] = g;
-        data.current[i] = u;
+        if !(BATCH && CHAIN) {
+            // (a batch on a chain keeps no kinematics)
+            data.v[i] = v;
+            data.a[i] = a;
+            data.g[i] = g;
+            data.current[i] = u;
+        }
     }
     if drag_after {
         // f_i -= f_drag,i(v_r,i)
@@ -103,7 +126,7 @@ pub(crate) fn rnea_t<T: Real, const BATCH: bool>(
         let joint = &model.joints[i];
         let f = data.f[i];
         data.tau[i] = joint.project_t(&f);
-        match model.parents[i] {
+        match if CHAIN { i.checked_sub(1) } else { model.parents[i] } {
             Some(p) => {
                 let fp = joint.to_parent_t(&data.xf[i], &f);
                 data.f[p] += fp;
