@@ -141,6 +141,45 @@ impl Arm {
 }
 
 impl Arm {
+    /// One state given the common way — each argument a 1-D, C-contiguous float64 array of
+    /// `n` values — evaluated without converting the arguments: their values are read in
+    /// place, `f(data, inputs, out)` fills the `m` outputs of a new array. `None` for
+    /// anything else (batches, lists, other dtypes, wrong lengths), which the general path
+    /// converts or refuses with its messages.
+    fn one_state<'py, F>(&self, py: Python<'py>, args: &[&Bound<'py, PyAny>], m: usize, f: F) -> PyResult<Option<Bound<'py, PyAny>>>
+    where
+        F: FnOnce(&mut Data, &[&[f64]], &mut [f64]) -> hydroarm::Result<()>,
+    {
+        let n = self.model.nv();
+        let mut arrays = [None, None, None];
+        for (slot, a) in arrays.iter_mut().zip(args) {
+            let Ok(a) = a.downcast::<PyArray1<f64>>() else { return Ok(None) };
+            if a.len() != n || !a.is_c_contiguous() {
+                return Ok(None);
+            }
+            *slot = Some(a);
+        }
+        let mut values = [&[][..], &[][..], &[][..]];
+        for (v, a) in values.iter_mut().zip(arrays.iter().flatten()) {
+            // SAFETY: read while this thread holds the GIL and before it runs any Python code,
+            // so nothing can write the array meanwhile (numpy's borrow tracking would cost
+            // more than the recursion).
+            *v = unsafe { a.as_slice() }.map_err(|e| PyValueError::new_err(e.to_string()))?;
+        }
+        let out = PyArray1::<f64>::zeros(py, m, false);
+        {
+            // SAFETY: `out` is new and not yet shared.
+            let o = unsafe { out.as_slice_mut() }.map_err(|e| PyValueError::new_err(e.to_string()))?;
+            let values = &values[..args.len()];
+            match self.scratch.try_lock() {
+                Ok(mut guard) => f(guard.get_or_insert_with(|| Data::new(&self.model)), values, o),
+                Err(_) => f(&mut Data::new(&self.model), values, o),
+            }
+            .map_err(to_py)?;
+        }
+        Ok(Some(out.into_any()))
+    }
+
     /// RNEA of `terms` over a batch of states given as C-contiguous float64 `(N, n)` arrays,
     /// several states per instruction (`algo::lanes`), in parallel with the GIL released,
     /// reading the arrays in place and writing the result into a new array. `None` for
@@ -434,6 +473,13 @@ impl Arm {
     ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
         if fext.is_none_or(|f| f.is_none()) {
+            let one = self.one_state(py, &[q, qd, qdd], n, |data, x, out| {
+                out.copy_from_slice(hydroarm::rnea(&self.model, data, x[0], x[1], x[2], None, hydroarm::Terms::ALL)?);
+                Ok(())
+            })?;
+            if let Some(out) = one {
+                return Ok(out);
+            }
             if let Some(out) = self.rnea_lanes(py, &[q, qd, qdd], hydroarm::Terms::ALL)? {
                 return Ok(out);
             }
@@ -475,6 +521,15 @@ impl Arm {
         fext: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
+        if fext.is_none_or(|f| f.is_none()) {
+            let one = self.one_state(py, &[q, qd, tau], n, |data, x, out| {
+                out.copy_from_slice(hydroarm::forward_dynamics(&self.model, data, x[0], x[1], x[2], None)?);
+                Ok(())
+            })?;
+            if let Some(out) = one {
+                return Ok(out);
+            }
+        }
         let mut rows = state_args(py, &[("q", q), ("qd", qd), ("tau", tau)], n)?;
         args::add_fext(py, &mut rows, fext, n)?;
         let out = self.eval(py, &rows, n, |data, x, out| {
@@ -489,6 +544,13 @@ impl Arm {
     /// `G(q)`: torques holding the arm still against weight and buoyancy (payload included).
     fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
+        let one = self.one_state(py, &[q], n, |data, x, out| {
+            out.copy_from_slice(hydroarm::gravity(&self.model, data, x[0])?);
+            Ok(())
+        })?;
+        if let Some(out) = one {
+            return Ok(out);
+        }
         if let Some(out) = self.rnea_lanes(py, &[q], hydroarm::algo::GRAVITY)? {
             return Ok(out);
         }
@@ -506,6 +568,13 @@ impl Arm {
     /// `H(q, q̇)`: Coriolis and centrifugal torques, rigid and added mass; no weight, no drag.
     fn bias<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
+        let one = self.one_state(py, &[q, qd], n, |data, x, out| {
+            out.copy_from_slice(hydroarm::bias(&self.model, data, x[0], x[1])?);
+            Ok(())
+        })?;
+        if let Some(out) = one {
+            return Ok(out);
+        }
         if let Some(out) = self.rnea_lanes(py, &[q, qd], hydroarm::algo::BIAS)? {
             return Ok(out);
         }
@@ -523,6 +592,13 @@ impl Arm {
     /// `T(q, q̇)`: torques overcoming strip-theory drag (zero in vacuum).
     fn drag<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
+        let one = self.one_state(py, &[q, qd], n, |data, x, out| {
+            out.copy_from_slice(hydroarm::drag(&self.model, data, x[0], x[1])?);
+            Ok(())
+        })?;
+        if let Some(out) = one {
+            return Ok(out);
+        }
         if let Some(out) = self.rnea_lanes(py, &[q, qd], hydroarm::algo::DRAG)? {
             return Ok(out);
         }

@@ -47,6 +47,18 @@ pub(crate) fn crba_t<T: Real>(model: &Model, data: &mut Data<T>, q: &[T]) {
 
 /// CRBA without size checks, for one state.
 pub(crate) fn crba_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::dispatch::has_avx2_fma() {
+        // SAFETY: the CPU runs AVX2 and FMA.
+        return unsafe { crba_avx2(model, data, q) };
+    }
+    crba_t(model, data, q);
+}
+
+/// [`crba_t`] for one state compiled with AVX2 (the same arithmetic, in VEX instructions).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn crba_avx2(model: &Model, data: &mut Data, q: &[f64]) {
     crba_t(model, data, q);
 }
 

@@ -27,6 +27,24 @@ pub struct TorqueTerms {
 /// `a = a^q + a^v`), and the drag of all bodies at once; one backward pass projects each
 /// part's body forces.
 pub(crate) fn torque_terms_into(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::dispatch::has_avx2_fma() {
+        // SAFETY: the CPU runs AVX2 and FMA.
+        return unsafe { terms_avx2(model, data, q, qd, qdd, out) };
+    }
+    terms_t(model, data, q, qd, qdd, out);
+}
+
+/// [`torque_terms_into`] compiled with AVX2 (the same arithmetic, in VEX instructions).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn terms_avx2(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+    terms_t(model, data, q, qd, qdd, out);
+}
+
+/// The breakdown's two passes (see [`torque_terms_into`]).
+#[inline(always)]
+fn terms_t(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
     let n = model.nv();
     let g0 = V3::splat(&model.gravity);
     let u0 = base_current(model).map_or_else(V3::zero, |u| V3::splat(&u));

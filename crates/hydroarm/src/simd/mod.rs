@@ -49,7 +49,7 @@ pub trait Real:
     fn abs(self) -> Self;
     /// Larger of the two (`other` where `self` is NaN).
     fn max(self, other: Self) -> Self;
-    /// Sine and cosine (to about 1 ulp; any finite argument).
+    /// Sine and cosine (to about 1 ulp; any finite argument), by [`math::sin_cos`].
     fn sin_cos(self) -> (Self, Self);
     /// Natural logarithm of a positive argument (to about 1 ulp).
     fn ln(self) -> Self;
@@ -114,7 +114,10 @@ impl Real for f64 {
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
-        f64::sin_cos(self)
+        // the lanes' branch-free fdlibm kernels, one lane: inlined, a few dozen instructions
+        // where libm's `sincos` call costs several hundred (to about 1 ulp either way)
+        let (s, c) = math::sin_cos([self]);
+        (s[0], c[0])
     }
     #[inline(always)]
     fn ln(self) -> Self {
