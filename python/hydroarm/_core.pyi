@@ -137,8 +137,8 @@ class Arm:
         frame after ``pre``), ``offset`` and ``S`` (motion subspace, link frame). Link ``i``
         sits in its parent at ``pre · J(q + offset) · post``."""
     def payload(self) -> dict[str, Any] | None:
-        """The payload at the tool frame: ``mass``, ``com``, ``inertia``, ``volume``, ``cob``
-        (tool frame), or None."""
+        """The payload at its frame (the tool's unless ``[payload] frame`` names another):
+        ``mass``, ``com``, ``inertia``, ``volume``, ``cob`` (in that frame), or None."""
     def with_fluid(self, fluid: Fluid | None) -> Arm:
         """A copy of the arm in ``fluid``, or in vacuum/air with ``None``."""
     def without_payload(self) -> Arm:
@@ -192,6 +192,10 @@ def load(model: str) -> Arm:
 
 def loads(text: str, name: str = "<string>") -> Arm:
     """Load a model from TOML text; ``name`` labels it in error messages and warnings."""
+
+def lane_width() -> int:
+    """States per SIMD instruction in a batch on this CPU: ``HYDROARM_LANES``, or the fastest
+    width measured at the first call (8 with AVX-512, 4 with AVX2, 2, or 1)."""
 
 def builtin_models() -> list[str]:
     """Names of the built-in models."""

@@ -771,6 +771,13 @@ fn loads(py: Python<'_>, text: &str, name: &str) -> PyResult<Arm> {
     Ok(Arm::new(Arc::new(m), Some(text.to_string()), name.to_string()))
 }
 
+/// The number of states a batch runs per SIMD instruction on this CPU: `HYDROARM_LANES`, or
+/// the fastest width measured at the first call.
+#[pyfunction]
+fn lane_width(py: Python<'_>) -> usize {
+    py.allow_threads(|| hydroarm::algo::batch::best_width().lanes())
+}
+
 /// Names of the built-in models.
 #[pyfunction]
 fn builtin_models() -> Vec<&'static str> {
@@ -799,6 +806,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(loads, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_models, m)?)?;
+    m.add_function(wrap_pyfunction!(lane_width, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_source, m)?)?;
     sim::register(m)?;
     Ok(())

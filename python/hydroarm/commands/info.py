@@ -51,27 +51,35 @@ def _angle_deg(table: dict, key: str) -> float:
 
 
 def _rows(arm, source: dict) -> str:
-    """The joints with their placement rows, as the file gives them."""
+    """Every link's joint with its placement row, as the file gives them, in file order: the
+    body number of a moving joint (fixed ones are merged and have none) and the link it
+    hangs from."""
     convention = source.get("model", {}).get("convention", "mdh")
-    links = source.get("link", [])
-    types = arm.joint_types
+    entries, body = [], 0
+    for k, row in enumerate(source.get("link", []), start=1):
+        kind = row.get("joint", "revolute")
+        name = row.get("name", f"link{k}")
+        parent = row.get("parent", entries[-1][1] if entries else "base")
+        body += kind != "fixed"
+        entries.append(("–" if kind == "fixed" else str(body), name, kind, parent, row))
     if convention == "general":
-        header = ["#", "joint", "type", "origin (m)", "rpy (deg)", "axis"]
+        header = ["#", "joint", "type", "on", "origin (m)", "rpy (deg)", "axis"]
         rows = []
-        for i, (name, kind, row) in enumerate(zip(arm.joint_names, types, links), start=1):
+        for number, name, kind, parent, row in entries:
             rpy = row["rpy_deg"] if "rpy_deg" in row else [math.degrees(x) for x in row.get("rpy", [0.0, 0.0, 0.0])]
-            rows.append([str(i), name, kind, _vec(row.get("origin", [0.0] * 3)), _vec(rpy), _vec(row.get("axis", [0.0, 0.0, 1.0]))])
+            axis = "–" if kind == "fixed" else _vec(row.get("axis", [0.0, 0.0, 1.0]))
+            rows.append([number, name, kind, parent, _vec(row.get("origin", [0.0] * 3)), _vec(rpy), axis])
         return _table(header, rows, right=set())
     sub = "i-1" if convention == "mdh" else "i"
-    header = ["#", "joint", "type", f"a_{sub} (m)", f"alpha_{sub} (deg)", "d_i (m)", "theta_i (deg)", "variable"]
+    header = ["#", "joint", "type", "on", f"a_{sub} (m)", f"alpha_{sub} (deg)", "d_i (m)", "theta_i (deg)", "variable"]
     rows = []
-    for i, (name, kind, row) in enumerate(zip(arm.joint_names, types, links), start=1):
-        variable = "theta_i + q" if kind == "revolute" else "d_i + q"
+    for number, name, kind, parent, row in entries:
+        variable = {"fixed": "–", "prismatic": "d_i + q"}.get(kind, "theta_i + q")
         rows.append(
-            [str(i), name, kind, _num(float(row.get("a", 0.0))), _num(_angle_deg(row, "alpha")), _num(float(row.get("d", 0.0))),
-             _num(_angle_deg(row, "theta")), variable]
+            [number, name, kind, parent, _num(float(row.get("a", 0.0))), _num(_angle_deg(row, "alpha")),
+             _num(float(row.get("d", 0.0))), _num(_angle_deg(row, "theta")), variable]
         )
-    return _table(header, rows, right={3, 4, 5, 6})
+    return _table(header, rows, right={4, 5, 6, 7})
 
 
 def _added_ratios(link: dict) -> tuple[float, float]:
@@ -128,8 +136,21 @@ def report(arm) -> str:
     out.append("M_A/m: largest translational added mass over the link's mass; M_A/I: largest rotational "
                "added inertia over the link's, about its origin")
 
+    frames = arm.frames()
+    names = arm.link_names
+    parents = arm.parents
+    on = lambda b: "the base" if b < 0 else f"link {b + 1} {names[b]!r}"  # noqa: E731
+    if parents != list(range(-1, arm.dof - 1)) or len(frames) > arm.dof + 1:
+        out += ["", "Tree (bodies, fixed links merged into their parents)"]
+        for i, p in enumerate(parents):
+            out.append(f"  {i + 1} {names[i]!r} on {on(p)}")
+        extra = [f for f in frames[arm.dof:] if f["name"] != "tool"]
+        if extra:
+            out.append("  frames: " + ", ".join(f"{f['name']!r} on {on(f['body'])}" for f in extra))
+
+    tool_frame = next(f for f in frames if f["name"] == "tool")
     tool = np.asarray(arm.tool)
-    out += ["", f"Tool frame (in the frame of link {arm.dof}, {arm.joint_names[-1]!r})"]
+    out += ["", f"Tool frame (in the frame of {on(tool_frame['body'])})"]
     row = source.get("tool")
     if row is not None and convention != "general":
         out.append(f"  row: a {_num(float(row.get('a', 0.0)))} m, alpha {_num(_angle_deg(row, 'alpha'))} deg, "
@@ -138,15 +159,16 @@ def report(arm) -> str:
     for r in range(3):
         out.append(("  rotation " if r == 0 else "           ") + _vec(tool[r, :3]))
 
-    out += ["", "Payload (at the tool frame)"]
+    held = source.get("payload", {}).get("frame", "tool")
+    out += ["", "Payload (at the tool frame)" if held == "tool" else f"Payload (at the {held!r} frame)"]
     if payload is None:
         out.append("  none")
     else:
         out.append(f"  mass {_num(payload['mass'])} kg, com {_vec(payload['com'])} m, volume {_num(payload['volume'])} m³, "
-                   f"cob {_vec(payload['cob'])} m (tool frame)")
+                   f"cob {_vec(payload['cob'])} m ({'tool' if held == 'tool' else repr(held)} frame)")
         inertia = np.asarray(payload["inertia"])
         if np.any(inertia):
-            out.append(f"  inertia about its com, tool axes: rows {', '.join(_vec(r) for r in inertia)} kg m²")
+            out.append(f"  inertia about its com, {'tool' if held == 'tool' else repr(held)} axes: rows {', '.join(_vec(r) for r in inertia)} kg m²")
         else:
             out.append("  a point mass (no inertia about its com)")
     sim = source.get("simulation")
@@ -157,6 +179,10 @@ def report(arm) -> str:
         out.append(f"  duration {_num(sim.get('duration', 10.0))} s, dt {_num(sim.get('dt', 1e-3))} s, "
                    f"integrator {sim.get('integrator', 'rk4')!r}, reference {reference!r}, controller "
                    f"{controller.get('kind', 'pd_feedforward')!r} with the {controller.get('model', 'wet')!r} model")
+    from hydroarm import _core
+
+    out += ["", f"Batches run {_core.lane_width()} states per SIMD instruction on this CPU (the fastest width "
+            "measured; HYDROARM_LANES=1|2|4|8 overrides)"]
     if arm.warnings:
         out += ["", f"{len(arm.warnings)} warning(s) about this model, listed on stderr"]
     return "\n".join(out)

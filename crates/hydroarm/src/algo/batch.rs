@@ -4,7 +4,7 @@
 //! Arrays are row-major `(N, n)` slices; `out` is `(N, m)`. Sizes are checked here, once.
 //! For the lane kernels, rows are taken `W` at a time and transposed into lane vectors
 //! (structure of arrays); the last group of a batch is padded with copies of its last row.
-//! The lane width is [`Width::best`] unless the caller names one; each width is one function
+//! The lane width is [`best_width`] unless the caller names one; each width is one function
 //! compiled with its target features, into which the whole recursion is inlined.
 
 use rayon::prelude::*;
@@ -156,9 +156,48 @@ unsafe fn rnea_block_w4<const CHAIN: bool>(model: &Model, q: &[f64], qd: &[f64],
     rnea_block::<F64x4, CHAIN>(model, q, qd, qdd, terms, out)
 }
 
+/// The lane width batches use when none is named: `HYDROARM_LANES`, else the fastest on this
+/// CPU, measured once (about a millisecond) on a wet three-joint arm ([`Width::best_by`]).
+/// `hydroarm info` says which it chose.
+pub fn best_width() -> Width {
+    Width::best_by(|w| {
+        static PROBE: std::sync::OnceLock<Model> = std::sync::OnceLock::new();
+        let model = PROBE.get_or_init(probe_arm);
+        // one block (on the calling thread), four times
+        let rows = BLOCK_ROWS;
+        let x: Vec<f64> = (0..rows * 3).map(|k| (k as f64 * 0.37).sin()).collect();
+        let mut out = vec![0.0; rows * 3];
+        let t = std::time::Instant::now();
+        for _ in 0..4 {
+            rnea_batch(model, &x, &x, &x, Terms::ALL, &mut out, Some(w)).expect("the probe is valid");
+        }
+        std::hint::black_box(&out);
+        t.elapsed().as_secs_f64()
+    })
+}
+
+/// The arm [`best_width`] times: three revolute D-H joints with a wet cylinder each.
+fn probe_arm() -> Model {
+    use crate::hydro::{Cylinder, DragCoefficient, Fluid};
+    use crate::joint::{Joint, JointKind};
+    use crate::model::Link;
+    use crate::spatial::{Mat3, Pose, Vec3};
+    let (joints, links): (Vec<_>, Vec<_>) = (0..3)
+        .map(|i| {
+            let j = Joint::mdh(&format!("j{i}"), JointKind::Revolute, 0.2 * i as f64, [0.0, 1.5708, 0.0][i], 0.0, 0.0);
+            let c = Cylinder::new(Vec3::zeros(), Vec3::new(0.25, 0.0, 0.0), 0.06, DragCoefficient::Fixed(1.2), 1.0, 0.0);
+            let l = Link::dry(&format!("l{i}"), 1.0, Vec3::new(0.12, 0.0, 0.0), Mat3::from_diagonal(&Vec3::new(0.001, 0.006, 0.006)))
+                .with_cylinders(vec![c]);
+            (j, l)
+        })
+        .unzip();
+    Model::new("probe", joints, links, Pose::identity(), None, Vec3::new(0.0, 0.0, -9.81), Some(Fluid::seawater()))
+        .expect("the probe arm is valid")
+}
+
 /// RNEA of the parts selected by `terms` (no external wrenches) on `N` states: `q`, `qd`,
 /// `qdd` and `out` are `(N, n)` row-major, in parallel over rayon, `width` lanes at a time
-/// (`None`: the widest this CPU runs; a width it does not run is an error).
+/// (`None`: [`best_width`]; a width this CPU does not run is an error).
 pub fn rnea_batch(
     model: &Model,
     q: &[f64],
@@ -169,7 +208,7 @@ pub fn rnea_batch(
     width: Option<Width>,
 ) -> Result<()> {
     let rows = check_batch(model, &[("q", q), ("qd", qd), ("qdd", qdd)], out)?;
-    let width = width.unwrap_or_else(Width::best);
+    let width = width.unwrap_or_else(best_width);
     if width.lanes() > Width::widest().lanes() {
         return Err(Error::value("width", format!("this CPU does not run {} lanes", width.lanes())));
     }

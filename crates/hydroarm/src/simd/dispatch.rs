@@ -20,22 +20,40 @@ pub enum Width {
 }
 
 impl Width {
-    /// The width batches use: the widest this CPU runs (8 lanes with AVX-512, 4 with AVX2 and
-    /// FMA, else 2), or the one the environment variable `HYDROARM_LANES` (1, 2, 4 or 8)
-    /// names, if this CPU runs it (to compare widths on one machine).
-    pub fn best() -> Width {
+    /// The width the environment variable `HYDROARM_LANES` (1, 2, 4 or 8) names, if this
+    /// CPU runs it (to compare widths on one machine).
+    pub fn asked() -> Option<Width> {
+        let widest = Width::widest();
+        let asked = std::env::var("HYDROARM_LANES").ok().and_then(|v| match v.trim() {
+            "1" => Some(Width::W1),
+            "2" => Some(Width::W2),
+            "4" => Some(Width::W4),
+            "8" => Some(Width::W8),
+            _ => None,
+        });
+        asked.filter(|w| w.lanes() <= widest.lanes())
+    }
+
+    /// The width batches use, chosen once: the one `HYDROARM_LANES` names, else the fastest
+    /// that `measure` finds among those this CPU runs (the widest is not always the fastest:
+    /// a CPU may lower its clock for 512-bit instructions, or split them in two). `measure`
+    /// returns the time of a fixed amount of work at a width.
+    pub fn best_by(measure: impl Fn(Width) -> f64) -> Width {
         static BEST: OnceLock<Width> = OnceLock::new();
-        *BEST.get_or_init(|| {
-            let widest = Width::widest();
-            let asked = std::env::var("HYDROARM_LANES").ok().and_then(|v| match v.trim() {
-                "1" => Some(Width::W1),
-                "2" => Some(Width::W2),
-                "4" => Some(Width::W4),
-                "8" => Some(Width::W8),
-                _ => None,
-            });
-            asked.filter(|w| w.lanes() <= widest.lanes()).unwrap_or(widest)
-        })
+        *BEST.get_or_init(|| Width::asked().unwrap_or_else(|| Width::fastest(&Width::supported(), measure)))
+    }
+
+    /// The fastest of `widths` (more than one lane) by `measure`, best of three each: a
+    /// narrower width must be more than 10% faster to be chosen over a wider one.
+    pub fn fastest(widths: &[Width], measure: impl Fn(Width) -> f64) -> Width {
+        let mut best = (Width::widest(), f64::INFINITY);
+        for &w in widths.iter().rev().filter(|w| w.lanes() > 1) {
+            let t = (0..3).map(|_| measure(w)).fold(f64::INFINITY, f64::min);
+            if best.1.is_infinite() || t < 0.9 * best.1 {
+                best = (w, t);
+            }
+        }
+        best.0
     }
 
     /// The widest this CPU runs.
@@ -79,4 +97,24 @@ pub fn has_avx2_fma() -> bool {
     }
     #[cfg(not(target_arch = "x86_64"))]
     false
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Width;
+
+    #[test]
+    fn the_fastest_width_wins_and_ties_go_to_the_wider() {
+        let all = [Width::W1, Width::W2, Width::W4, Width::W8];
+        // 512-bit instructions at a lowered clock: four lanes run faster than eight
+        let slow8 = |w: Width| match w {
+            Width::W8 => 1.0,
+            Width::W4 => 0.7,
+            _ => 2.0,
+        };
+        assert_eq!(Width::fastest(&all, slow8), Width::W4);
+        // within 10%: the wider
+        assert_eq!(Width::fastest(&all, |w| if w == Width::W4 { 0.95 } else { 1.0 }), Width::W8);
+        assert_eq!(Width::fastest(&all[..2], |_| 1.0), Width::W2);
+    }
 }
