@@ -7,7 +7,7 @@ What it measures (every hydroarm number beside the peer's, measured in the same 
 2. a batch of 100,000 states on one thread (``RAYON_NUM_THREADS=1``) against a Python loop of
    ``pin.rnea``, and the same batch on two threads (a subprocess, since rayon reads the
    variable once); the recursion's floating-point-operation count per state, counted from
-   ``crates/hydroarm/src/algo/rnea.rs`` and ``spatial.rs`` (see :func:`rnea_flops`), against
+   ``crates/hydroarm/src/algo/rnea.rs`` and ``spatial/mod.rs`` (see :func:`rnea_flops`), against
    the measured time;
 3. cost against the number of joints (3, 6, 12, 24, 48) for RNEA, CRBA and ABA, hydroarm
    (batch per state and one call) against Pinocchio (one call), plotted log-log;
@@ -276,8 +276,8 @@ def machine() -> dict:
     keep = ("Model name", "CPU(s):", "Thread(s) per core", "L1d", "L2", "L3")
     git = ["git", "-C", str(ROOT)]
     commit = subprocess.run(git + ["rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    timed = ["crates/hydroarm/src/algo", "crates/hydroarm/src/hydro", "crates/hydroarm/src/spatial.rs",
-             "crates/hydroarm/src/model.rs", "crates/hydroarm-py/src"]
+    timed = ["crates/hydroarm/src/algo", "crates/hydroarm/src/hydro", "crates/hydroarm/src/spatial",
+             "crates/hydroarm/src/model.rs", "crates/hydroarm/src/joint.rs", "crates/hydroarm/src/simd", "crates/hydroarm-py/src"]
     dirty = subprocess.run(git + ["status", "--porcelain", *timed], capture_output=True, text=True).stdout.strip()
     return {
         "cpu": [" ".join(line.split()) for line in lscpu if line.strip().startswith(keep)],

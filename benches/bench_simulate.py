@@ -150,14 +150,22 @@ def main() -> None:
     def ours():
         ha.simulate(arm, spec=spec)
 
+    # the command line's run: the same, with the torque breakdown recorded (its default)
+    spec_cli = {**spec, "record_terms": True}
+
+    def ours_cli():
+        ha.simulate(arm, spec=spec_cli)
+
     mj()
     ours()
+    ours_cli()
     # interleaved rounds, best of each
-    t_mj, t_ha = [], []
+    t_mj, t_ha, t_cli = [], [], []
     for _ in range(5):
         t_mj.append(best_of(mj, 2))
         t_ha.append(best_of(ours, 2))
-    t_mj, t_ha = min(t_mj), min(t_ha)
+        t_cli.append(best_of(ours_cli, 2))
+    t_mj, t_ha, t_cli = min(t_mj), min(t_ha), min(t_cli)
     q_mj = out[0, :, 1 : 1 + arm.dof]
     err_mj = np.abs(q_mj - run.q_ref[1:]).max()
     err_ha = np.abs(run.q - run.q_ref).max()
@@ -165,8 +173,10 @@ def main() -> None:
     print(f"machine: {cpu} ({platform.machine()}), mujoco {mujoco.__version__}, hydroarm {ha.__version__}")
     print(f"10 s at 1 kHz, RK4, lin2010 in sea water, PD + feedforward ({nstep} steps)")
     print(f"  hydroarm.simulate   {t_ha * 1e3:8.2f} ms   {t_ha / nstep * 1e6:6.2f} us/step")
+    print(f"    with breakdown    {t_cli * 1e3:8.2f} ms   {t_cli / nstep * 1e6:6.2f} us/step"
+          f"   (+{(t_cli / t_ha - 1) * 100:.0f}%: the command line's run)")
     print(f"  mujoco.rollout      {t_mj * 1e3:8.2f} ms   {t_mj / nstep * 1e6:6.2f} us/step")
-    print(f"  ratio (mujoco / hydroarm): {t_mj / t_ha:.2f}x")
+    print(f"  ratio (mujoco / hydroarm): {t_mj / t_ha:.2f}x; with the breakdown {t_mj / t_cli:.2f}x")
     print(f"  max tracking error: hydroarm {err_ha:.2e} rad (exact model), mujoco {err_mj:.2e} rad (its own physics)")
 
 

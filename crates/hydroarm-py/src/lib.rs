@@ -181,7 +181,7 @@ impl Arm {
     }
 
     /// RNEA of `terms` over a batch of states given as C-contiguous float64 `(N, n)` arrays,
-    /// several states per instruction (`algo::lanes`), in parallel with the GIL released,
+    /// several states per instruction (`algo::batch`), in parallel with the GIL released,
     /// reading the arrays in place and writing the result into a new array. `None` for
     /// anything else (one state, other dtypes or layouts, wrong shapes), which the general
     /// path converts or refuses with its messages.

@@ -567,3 +567,21 @@ fn dh_steps_equal_the_general_placement() {
         assert!((steps - general).norm() < 1e-12 * general.norm(), "{steps} vs {general}");
     }
 }
+
+#[test]
+fn breakdown_after_aba_equals_the_breakdown() {
+    // the simulation records the breakdown from the kinematics its plant's ABA left
+    let mut rng = Lcg(31);
+    for (n, wet) in [(3, true), (5, false), (4, true)] {
+        let arm = random_arm(&mut rng, n, wet);
+        let (q, qd, tau) = (rng.vec(n, 2.0), rng.vec(n, 1.0), rng.vec(n, 3.0));
+        let mut data = Data::new(&arm);
+        let qdd = forward_dynamics(&arm, &mut data, &q, &qd, &tau, None).unwrap().to_vec();
+        let mut after = vec![0.0; 7 * n];
+        crate::algo::terms::torque_terms_after_aba(&arm, &mut data, &qd, &qdd, &mut after);
+        let want = torque_terms(&arm, &mut Data::new(&arm), &q, &qd, &qdd).unwrap();
+        for (k, part) in want.parts.iter().enumerate() {
+            assert!(close(&after[k * n..(k + 1) * n], part, 1e-13), "part {k}: {:?} vs {part:?}", &after[k * n..(k + 1) * n]);
+        }
+    }
+}

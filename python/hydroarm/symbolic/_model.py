@@ -43,7 +43,7 @@ def skew(x) -> sp.Matrix:
 
 @dataclass
 class Pose:
-    """``x_parent = R x_child + p`` (as ``spatial.rs``'s ``Pose``)."""
+    """``x_parent = R x_child + p`` (as the engine's ``spatial::Pose``)."""
 
     r: sp.Matrix = field(default_factory=lambda: sp.eye(3))
     p: sp.Matrix = field(default_factory=lambda: sp.zeros(3, 1))

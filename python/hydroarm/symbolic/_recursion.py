@@ -170,7 +170,7 @@ class Algebra:
         return t.diff_gen(self.prismatic_gen[i])
 
 
-# --- spatial algebra over Trig (spatial.rs, line for line) ------------------------------
+# --- spatial algebra over Trig (the engine's spatial/mod.rs, line for line) ------------------------------
 def cross_motion(v, m):
     w, vl, mw, ml = v[:3], v[3:], m[:3], m[3:]
     return cross(w, mw) + vec_add(cross(w, ml), cross(vl, mw))

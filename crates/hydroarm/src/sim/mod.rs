@@ -34,7 +34,7 @@ pub use control::{Actuator, Controller, Law, ModelChoice};
 pub use reference::{Reference, Sine, Spline};
 
 use crate::algo::aba::aba_unchecked;
-use crate::algo::terms::torque_terms_into;
+use crate::algo::terms::torque_terms_after_aba;
 use crate::algo::TERM_NAMES;
 use crate::error::{Error, Result};
 use crate::algo::Data;
@@ -499,8 +499,8 @@ fn record(
     out.qdd_ref.extend_from_slice(qddr);
     if sim.record_terms {
         // τ = Σ_k τ^k(q, q̇, q̈) + G² J_m q̈ + τ_f(q̇)
-        // (the state is finite: checked above)
-        torque_terms_into(model, &mut plant.data, q, qd, qdd, &mut plant.parts);
+        // the plant's ABA has just left the kinematics of (q, q̇) in its workspace
+        torque_terms_after_aba(model, &mut plant.data, qd, qdd, &mut plant.parts);
         for (k, p) in plant.parts.chunks_exact(n).enumerate() {
             out.terms[k].extend_from_slice(p);
         }

@@ -6,7 +6,7 @@
 //!
 //! The lane types are plain arrays with element-wise operations marked `#[inline(always)]`:
 //! compiled inside a function with `#[target_feature(enable = "avx2,fma")]` or `"avx512f"`
-//! (chosen at run time, [`crate::algo::lanes`]), LLVM turns each into one vector instruction.
+//! (chosen at run time, [`dispatch`], by [`crate::algo::batch`]), LLVM turns each into one vector instruction.
 //! Branches become masks: [`Real::select`] picks per lane, and a kernel that has two ways of
 //! computing something computes the ones that some lane needs ([`Real::any`]).
 
