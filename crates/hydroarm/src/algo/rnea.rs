@@ -53,9 +53,11 @@ pub(crate) fn rnea_tree<T: Real, const BATCH: bool, const CHAIN: bool>(
     let gravity_in_a = BATCH && terms.gravity && terms.inertia && model.fluid.is_none();
     let body_terms = Terms { drag: terms.drag && !drag_after, gravity: terms.gravity && !gravity_in_a, ..terms };
     let g0 = V3::splat(&model.gravity);
-    let u0 = base_current(model).map(|u| V3::splat(&u));
-    // the previous body's v, a, g, u: its child's parent on a chain
-    let (mut v, mut a, mut g, mut u) = (S6::zero(), S6::zero(), g0, u0.unwrap_or_else(V3::zero));
+    let current = base_current(model);
+    let u0 = current.map_or_else(V3::zero, |u| V3::splat(&u));
+    // the previous body's v, a, g, u: its child's parent on a chain (and, before the first
+    // body, the base's g and u)
+    let (mut v, mut a, mut g, mut u) = (S6::zero(), S6::zero(), g0, u0);
     for i in 0..n {
         let joint = &model.joints[i];
         let x = joint.xf_t(q[i]);
@@ -64,15 +66,15 @@ pub(crate) fn rnea_tree<T: Real, const BATCH: bool, const CHAIN: bool>(
         // with gravity in the accelerations)
         let parent = if CHAIN { i.checked_sub(1) } else { model.parents[i] };
         let (vp, ap, gp, up) = match parent {
-            _ if CHAIN => (v, a, if i == 0 { g0 } else { g }, if i == 0 { u0.unwrap_or_else(V3::zero) } else { u }),
+            _ if CHAIN => (v, a, g, u),
             Some(p) => (data.v[p], data.a[p], data.g[p], data.current[p]),
-            None => (S6::zero(), S6::zero(), g0, u0.unwrap_or_else(V3::zero)),
+            None => (S6::zero(), S6::zero(), g0, u0),
         };
         if parent.is_none() {
             v = joint.motion_t(qd[i]);
             a = joint.motion_t(qdd[i]);
             if gravity_in_a {
-                a.v -= joint.rot_to_child_t(&x, &g0);
+                a.v -= joint.rot_to_child_t(&x, &gp);
             }
         } else {
             v = joint.to_child_t(&x, &vp) + joint.motion_t(qd[i]);
@@ -83,10 +85,10 @@ pub(crate) fn rnea_tree<T: Real, const BATCH: bool, const CHAIN: bool>(
         if !gravity_in_a {
             g = joint.rot_to_child_t(&x, &gp);
         }
-        if u0.is_some() {
+        if current.is_some() {
             u = joint.rot_to_child_t(&x, &up);
         }
-        let ui = if u0.is_some() { Some(&u) } else { None };
+        let ui = if current.is_some() { Some(&u) } else { None };
         // f_i = I_i a_i + p_i(v_i, v_i - c_i)
         let body = &model.bodies[i];
         let ia = if !terms.inertia {
