@@ -364,6 +364,12 @@ def test_unknown_frame_is_refused_by_name():
         arm.frame_pose(q, near)
     with pytest.raises(ValueError, match=near):
         arm.jacobian(q, frame=near)
+    # a frame is named by a string; anything else is a ValueError too, not a TypeError
+    with pytest.raises(ValueError, match="frame: expected a frame's name"):
+        arm.jacobian(q, frame=3)
+    with pytest.raises(ValueError, match="frame: expected a frame's name"):
+        arm.frame_pose(q, None)
+    assert np.array_equal(arm.jacobian(q, frame=None), arm.jacobian(q, frame="tool"))
 
 
 def test_energy_is_kept_in_vacuum_on_a_tree():

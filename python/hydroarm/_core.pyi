@@ -175,8 +175,8 @@ class Arm:
         homogeneous transforms, ``(n + 1, 4, 4)`` (or ``(N, n + 1, 4, 4)``)."""
     def tool_pose(self, q: ArrayLike) -> NDArray[np.float64]:
         """The tool frame in the base frame, ``(4, 4)`` (or ``(N, 4, 4)``)."""
-    def jacobian(self, q: ArrayLike, frame: str = "tool") -> NDArray[np.float64]:
-        """Geometric Jacobian of a named frame (the tool's by default), base frame, rows
+    def jacobian(self, q: ArrayLike, frame: str | None = None) -> NDArray[np.float64]:
+        """Geometric Jacobian of a named frame (the tool's by default, or with None), base frame, rows
         ``[ω; v]`` (angular velocity, velocity of the frame's origin): ``(6, n)`` (or
         ``(N, 6, n)``); columns of joints that do not move the frame are zero."""
     def torque_terms(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> dict[str, NDArray[np.float64]]:

@@ -141,6 +141,14 @@ impl Arm {
 }
 
 impl Arm {
+    /// The index of the frame a `frame` argument names (a string), or a `ValueError`.
+    fn frame_index(&self, frame: &Bound<'_, PyAny>) -> PyResult<usize> {
+        let name: String = frame
+            .extract()
+            .map_err(|_| PyValueError::new_err(format!("frame: expected a frame's name (a string), got {}", frame.repr().map_or("?".into(), |r| r.to_string()))))?;
+        self.model.frame(&name).map_err(to_py)
+    }
+
     /// One state given the common way — each argument a 1-D, C-contiguous float64 array of
     /// `n` values — evaluated without converting the arguments: their values are read in
     /// place, `f(data, inputs, out)` fills the `m` outputs of a new array. `None` for
@@ -670,9 +678,9 @@ impl Arm {
     }
 
     /// The pose (4×4, base frame) of the named frame: `(4, 4)` or `(N, 4, 4)`.
-    fn frame_pose<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &str) -> PyResult<Bound<'py, PyAny>> {
+    fn frame_pose<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
-        let k = self.model.frame(frame).map_err(to_py)?;
+        let k = self.frame_index(frame)?;
         let rows = state_args(py, &[("q", q)], n)?;
         let out = self.eval(py, &rows, 16, |data, x, out| {
             hydroarm::forward_kinematics(&self.model, data, x[0])?;
@@ -688,10 +696,13 @@ impl Arm {
     /// Geometric Jacobian of a named frame (the tool's by default), base frame, rows
     /// `[ω; v]` (the frame's angular velocity, the velocity of its origin): `(6, n)` or
     /// `(N, 6, n)`. Columns of joints that do not move the frame are zero.
-    #[pyo3(signature = (q, frame = "tool"))]
-    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &str) -> PyResult<Bound<'py, PyAny>> {
+    #[pyo3(signature = (q, frame = None))]
+    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.nv();
-        let k = self.model.frame(frame).map_err(to_py)?;
+        let k = match frame {
+            Some(f) if !f.is_none() => self.frame_index(f)?,
+            _ => self.model.tool,
+        };
         let rows = state_args(py, &[("q", q)], n)?;
         let out = self.eval(py, &rows, 6 * n, |data, x, out| {
             let j = hydroarm::frame_jacobian(&self.model, data, x[0], k)?;

@@ -289,7 +289,7 @@ impl Joint {
     /// `pre · J(q + offset) · post`.
     #[inline]
     pub fn placement(&self, q: f64) -> Pose {
-        self.placement_t(q).into()
+        self.placement_t(q)
     }
 
     /// Attach the elementary steps of a revolute D-H row; they compose to `pre` and `post`.

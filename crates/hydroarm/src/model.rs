@@ -278,7 +278,7 @@ impl Model {
             let field = |f: &str| format!("link[{}].{f}", k + 1);
             let (pb, pt) = match spec.parent {
                 None => (None, Pose::identity()),
-                Some(p) if p < k => at[p].clone(),
+                Some(p) if p < k => at[p],
                 Some(_) => return Err(Error::model(field("parent"), "must name a link that comes before this one")),
             };
             if spec.joint.kind == JointKind::Fixed {
@@ -320,7 +320,7 @@ impl Model {
             }
             let (body, t) = match f.parent {
                 None => (None, Pose::identity()),
-                Some(p) if p < specs.len() => at[p].clone(),
+                Some(p) if p < specs.len() => at[p],
                 Some(_) => return Err(Error::model(format!("{field}.parent"), "no such link")),
             };
             frames.push(Frame { name: f.name.clone(), body, placement: t.then(&f.placement) });

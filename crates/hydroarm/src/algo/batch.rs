@@ -44,7 +44,7 @@ where
 ///
 /// `inputs` are `(N, n_in)` arrays with the same `N`; `out` is `(N, m)`. Values are checked
 /// per row by the algorithm's own public function, and its errors name the row (`q[k]`).
-pub fn for_each_row<'a, F>(model: &Model, inputs: &[(&str, &'a [f64], usize)], out: &mut [f64], m: usize, f: F) -> Result<()>
+pub fn for_each_row<F>(model: &Model, inputs: &[(&str, &[f64], usize)], out: &mut [f64], m: usize, f: F) -> Result<()>
 where
     F: Fn(&mut Data, &[&[f64]], &mut [f64]) -> Result<()> + Sync,
 {
@@ -184,7 +184,7 @@ fn probe_arm() -> Model {
     use crate::spatial::{Mat3, Pose, Vec3};
     let (joints, links): (Vec<_>, Vec<_>) = (0..3)
         .map(|i| {
-            let j = Joint::mdh(&format!("j{i}"), JointKind::Revolute, 0.2 * i as f64, [0.0, 1.5708, 0.0][i], 0.0, 0.0);
+            let j = Joint::mdh(&format!("j{i}"), JointKind::Revolute, 0.2 * i as f64, [0.0, std::f64::consts::FRAC_PI_2, 0.0][i], 0.0, 0.0);
             let c = Cylinder::new(Vec3::zeros(), Vec3::new(0.25, 0.0, 0.0), 0.06, DragCoefficient::Fixed(1.2), 1.0, 0.0);
             let l = Link::dry(&format!("l{i}"), 1.0, Vec3::new(0.12, 0.0, 0.0), Mat3::from_diagonal(&Vec3::new(0.001, 0.006, 0.006)))
                 .with_cylinders(vec![c]);

@@ -532,6 +532,9 @@ fn build_link(i: usize, l: &LinkSection, fixed: bool, warnings: &mut Warnings) -
     Ok(link)
 }
 
+/// A general placement's keys as given: `origin`, `rpy`, `rpy_deg`.
+type GeneralKeys = (Option<[f64; 3]>, Option<[f64; 3]>, Option<[f64; 3]>);
+
 /// The placement of a frame (the tool, a `[[frame]]`): a fixed D-H row, or a general pose.
 #[allow(clippy::too_many_arguments)]
 fn frame_placement(
@@ -541,7 +544,7 @@ fn frame_placement(
     alpha: (Option<f64>, Option<f64>),
     d: Option<f64>,
     theta: (Option<f64>, Option<f64>),
-    general: (Option<[f64; 3]>, Option<[f64; 3]>, Option<[f64; 3]>),
+    general: GeneralKeys,
 ) -> Result<Pose> {
     match convention {
         "mdh" | "dh" => {
