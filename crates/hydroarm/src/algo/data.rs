@@ -70,65 +70,41 @@ pub struct Data<T: Real = f64> {
 impl<T: Real> Data<T> {
     /// A workspace sized for `model`.
     pub fn new(model: &Model) -> Self {
-        let n = model.nv();
-        let s6 = vec![S6::zero(); n];
-        Data {
-            xf: vec![Xf::Rz(T::zero(), T::zero()); n],
-            o: vec![Pose { r: crate::spatial::M3([[T::zero(); 3]; 3]), p: V3::zero() }; n],
-            v: s6.clone(),
-            a: s6.clone(),
-            f: s6.clone(),
-            g: vec![V3::zero(); n],
-            current: vec![V3::zero(); n],
-            vr: s6.clone(),
-            drag: s6.clone(),
-            c: s6.clone(),
-            ycrb: vec![Sym6::zero(); n],
-            yaba: vec![Sym6::zero(); n],
-            pa: s6.clone(),
-            u: s6.clone(),
-            d: vec![T::zero(); n],
-            uu: vec![T::zero(); n],
-            aq: s6.clone(),
-            av: s6,
-            parts: vec![[S6::zero(); 7]; n],
-            tau: vec![T::zero(); n],
-            qdd: vec![T::zero(); n],
-            m: vec![T::zero(); n * n],
-            f_base: S6::zero(),
-        }
+        Data::sized(model.nv(), model.nv())
     }
-}
 
-impl<T: Real> Data<T> {
-    /// A workspace for [`rnea_t`](super::rnea::rnea_t) alone (a batch's): the slots it fills,
-    /// the others empty.
+    /// A workspace for [`rnea_t`](super::rnea::rnea_t) alone (a batch's): the slots it fills
+    /// sized for `model`, the others empty.
     pub(crate) fn for_rnea(model: &Model) -> Self {
-        let n = model.nv();
-        let s6 = vec![S6::zero(); n];
+        Data::sized(model.nv(), 0)
+    }
+
+    /// RNEA's slots for `n` bodies, every other slot for `m`.
+    fn sized(n: usize, m: usize) -> Self {
+        let s6 = |k: usize| vec![S6::zero(); k];
         Data {
             xf: vec![Xf::Rz(T::zero(), T::zero()); n],
-            o: vec![],
-            v: s6.clone(),
-            a: s6.clone(),
-            f: s6.clone(),
+            o: vec![Pose { r: crate::spatial::M3([[T::zero(); 3]; 3]), p: V3::zero() }; m],
+            v: s6(n),
+            a: s6(n),
+            f: s6(n),
             g: vec![V3::zero(); n],
             current: vec![V3::zero(); n],
-            vr: s6.clone(),
-            drag: s6,
-            c: vec![],
-            ycrb: vec![],
-            yaba: vec![],
-            pa: vec![],
-            u: vec![],
-            d: vec![],
-            uu: vec![],
-            aq: vec![],
-            av: vec![],
-            parts: vec![],
+            vr: s6(n),
+            drag: s6(n),
+            c: s6(m),
+            ycrb: vec![Sym6::zero(); m],
+            yaba: vec![Sym6::zero(); m],
+            pa: s6(m),
+            u: s6(m),
+            d: vec![T::zero(); m],
+            uu: vec![T::zero(); m],
+            aq: s6(m),
+            av: s6(m),
+            parts: vec![[S6::zero(); 7]; m],
             tau: vec![T::zero(); n],
-            qdd: vec![],
-            m: vec![],
+            qdd: vec![T::zero(); m],
+            m: vec![T::zero(); m * m],
             f_base: S6::zero(),
         }
     }

@@ -279,24 +279,6 @@ impl RowKeys {
         )
     }
 
-    fn of_tool(t: &ToolSection) -> Self {
-        RowKeys::new(
-            [
-                ("a", t.a.is_some()),
-                ("alpha", t.alpha.is_some()),
-                ("alpha_deg", t.alpha_deg.is_some()),
-                ("d", t.d.is_some()),
-            ],
-            [("theta", t.theta.is_some()), ("theta_deg", t.theta_deg.is_some())],
-            [
-                ("origin", t.origin.is_some()),
-                ("rpy", t.rpy.is_some()),
-                ("rpy_deg", t.rpy_deg.is_some()),
-                ("axis", false),
-            ],
-        )
-    }
-
     fn of_frame(t: &FrameSection) -> Self {
         RowKeys::new(
             [
@@ -560,15 +542,27 @@ fn frame_placement(
     }
 }
 
-fn build_tool(convention: &str, t: &ToolSection) -> Result<Pose> {
-    RowKeys::of_tool(t).check("tool", convention)?;
-    frame_placement("tool", convention, t.a, (t.alpha, t.alpha_deg), t.d, (t.theta, t.theta_deg), (t.origin, t.rpy, t.rpy_deg))
+/// `[tool]` read as the `[[frame]]` called `"tool"`: the same keys.
+fn tool_frame(t: &ToolSection) -> FrameSection {
+    FrameSection {
+        name: "tool".into(),
+        parent: t.parent.clone(),
+        a: t.a,
+        alpha: t.alpha,
+        alpha_deg: t.alpha_deg,
+        d: t.d,
+        theta: t.theta,
+        theta_deg: t.theta_deg,
+        origin: t.origin,
+        rpy: t.rpy,
+        rpy_deg: t.rpy_deg,
+    }
 }
 
-fn build_frame(k: usize, convention: &str, f: &FrameSection) -> Result<Pose> {
-    let prefix = format!("frame[{k}]");
-    RowKeys::of_frame(f).check(&prefix, convention)?;
-    frame_placement(&prefix, convention, f.a, (f.alpha, f.alpha_deg), f.d, (f.theta, f.theta_deg), (f.origin, f.rpy, f.rpy_deg))
+/// A frame's placement in its link; `prefix` names the table in errors.
+fn build_frame(prefix: &str, convention: &str, f: &FrameSection) -> Result<Pose> {
+    RowKeys::of_frame(f).check(prefix, convention)?;
+    frame_placement(prefix, convention, f.a, (f.alpha, f.alpha_deg), f.d, (f.theta, f.theta_deg), (f.origin, f.rpy, f.rpy_deg))
 }
 
 /// The link a `parent` key names (an index among the links before `before`), or the base;
@@ -716,7 +710,7 @@ fn build(s: &FileSchema, warnings: &mut Warnings) -> Result<Model> {
     let mut frames = vec![];
     if let Some(t) = &s.tool {
         let parent = parent_of("tool.parent", &t.parent, &names, names.len(), last)?;
-        frames.push(FrameSpec { name: "tool".into(), parent, placement: build_tool(convention, t)? });
+        frames.push(FrameSpec { name: "tool".into(), parent, placement: build_frame("tool", convention, &tool_frame(t))? });
     }
     for (k, f) in s.frame.iter().enumerate() {
         let field = format!("frame[{}]", k + 1);
@@ -730,7 +724,7 @@ fn build(s: &FileSchema, warnings: &mut Warnings) -> Result<Model> {
             return err(format!("{field}.name"), format!("{:?} is already the name of frame[{}]", f.name, j + 1));
         }
         let parent = parent_of(&format!("{field}.parent"), &f.parent, &names, names.len(), last)?;
-        frames.push(FrameSpec { name: f.name.clone(), parent, placement: build_frame(k + 1, convention, f)? });
+        frames.push(FrameSpec { name: f.name.clone(), parent, placement: build_frame(&field, convention, f)? });
     }
     let payload = match &s.payload {
         Some(p) => {
