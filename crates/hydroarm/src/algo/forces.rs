@@ -128,10 +128,16 @@ pub(crate) fn body_force_t<T: Real>(
 /// for a batch whose lanes are states.
 #[inline(always)]
 pub(crate) fn drag_stage<T: Real>(model: &Model, data: &mut Data<T>) {
+    drag_of(model, &data.vr, &mut data.drag);
+}
+
+/// `drag[i]` from `vr[i]`, as [`drag_stage`].
+#[inline(always)]
+pub(crate) fn drag_of<T: Real>(model: &Model, vr: &[S6<T>], drag: &mut [S6<T>]) {
     if T::LANES == 1 {
-        model.drag_pack.drag(&data.vr, &mut data.drag);
+        model.drag_pack.drag(vr, drag);
     } else {
-        model.drag_pack.drag_lanes(&data.vr, &mut data.drag);
+        model.drag_pack.drag_lanes(vr, drag);
     }
 }
 

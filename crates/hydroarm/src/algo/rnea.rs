@@ -1,6 +1,6 @@
 //! Recursive Newton–Euler inverse dynamics on a tree, in water or in vacuum.
 
-use super::forces::{base_current, body_force_t, drag_stage, weight_wrench, Terms, BIAS, DRAG, GRAVITY};
+use super::forces::{base_current, body_force_t, drag_of, weight_wrench, Terms, BIAS, DRAG, GRAVITY};
 use super::{check_len, Data};
 use crate::error::{Error, Result};
 use crate::model::Model;
@@ -58,6 +58,11 @@ pub(crate) fn rnea_tree<T: Real, const BATCH: bool, const CHAIN: bool>(
     // the previous body's v, a, g, u: its child's parent on a chain (and, before the first
     // body, the base's g and u)
     let (mut v, mut a, mut g, mut u) = (S6::zero(), S6::zero(), g0, u0);
+    // each slot as its own slice: disjoint, and of length n (no bounds checks, no reloads of
+    // one Vec's header after a store through another)
+    let (xf, vs, as_, fs, gs, cs) =
+        (&mut data.xf[..n], &mut data.v[..n], &mut data.a[..n], &mut data.f[..n], &mut data.g[..n], &mut data.current[..n]);
+    let (vr, drag, tau) = (&mut data.vr[..n], &mut data.drag[..n], &mut data.tau[..n]);
     for i in 0..n {
         let joint = &model.joints[i];
         let x = joint.xf_t(q[i]);
@@ -67,7 +72,7 @@ pub(crate) fn rnea_tree<T: Real, const BATCH: bool, const CHAIN: bool>(
         let parent = if CHAIN { i.checked_sub(1) } else { model.parents[i] };
         let (vp, ap, gp, up) = match parent {
             _ if CHAIN => (v, a, g, u),
-            Some(p) => (data.v[p], data.a[p], data.g[p], data.current[p]),
+            Some(p) => (vs[p], as_[p], gs[p], cs[p]),
             None => (S6::zero(), S6::zero(), g0, u0),
         };
         if parent.is_none() {
@@ -98,23 +103,23 @@ pub(crate) fn rnea_tree<T: Real, const BATCH: bool, const CHAIN: bool>(
         } else {
             Some(mul_rigid_c(&body.rigid_body, &a))
         };
-        data.f[i] = body_force_t(model, i, &v, ui, &g, fext(i), body_terms, ia);
+        fs[i] = body_force_t(model, i, &v, ui, &g, fext(i), body_terms, ia);
         if drag_after {
-            data.vr[i] = S6::new(v.w, v.v - u);
+            vr[i] = S6::new(v.w, v.v - u);
         }
-        data.xf[i] = x;
+        xf[i] = x;
         if !(BATCH && CHAIN) {
             // (a batch on a chain keeps no kinematics)
-            data.v[i] = v;
-            data.a[i] = a;
-            data.g[i] = g;
-            data.current[i] = u;
+            vs[i] = v;
+            as_[i] = a;
+            gs[i] = g;
+            cs[i] = u;
         }
     }
     if drag_after {
         // f_i -= f_drag,i(v_r,i)
-        drag_stage(model, data);
-        for (f, d) in data.f.iter_mut().zip(&data.drag) {
+        drag_of(model, vr, drag);
+        for (f, d) in fs.iter_mut().zip(drag.iter()) {
             *f -= *d;
         }
     }
@@ -126,14 +131,14 @@ pub(crate) fn rnea_tree<T: Real, const BATCH: bool, const CHAIN: bool>(
     for i in (0..n).rev() {
         // τ_i = S_iᵀ f_i ;  f_λ(i) += X_iᵀ f_i
         let joint = &model.joints[i];
-        let f = data.f[i];
-        data.tau[i] = joint.project_t(&f);
+        let f = fs[i];
+        tau[i] = joint.project_t(&f);
         match if CHAIN { i.checked_sub(1) } else { model.parents[i] } {
             Some(p) => {
-                let fp = joint.to_parent_t(&data.xf[i], &f);
-                data.f[p] += fp;
+                let fp = joint.to_parent_t(&xf[i], &f);
+                fs[p] += fp;
             }
-            None if !BATCH => f_base += joint.to_parent_t(&data.xf[i], &f),
+            None if !BATCH => f_base += joint.to_parent_t(&xf[i], &f),
             None => {}
         }
     }
