@@ -105,6 +105,12 @@ def _title(name: str, i: int) -> str:
     return f"{name.replace('_', ' ').capitalize()} (joint {i + 1})"
 
 
+def _effort_label(run, i: int) -> str:
+    """The y label of joint ``i``'s drive effort: a torque, or a prismatic joint's force."""
+    types = getattr(run, "joint_types", None)
+    return "force (N)" if types is not None and types[i] == "prismatic" else "torque (N m)"
+
+
 def torque_air_vs_water(air, water=None, joints: Sequence[int] | None = None, water_label: str = "sea water"):
     """Each joint's drive torque (N m) over time, in air (grey, dashed) and in water (blue;
     left out when ``water`` is None): one panel per joint, the seed's figures 6–8 side by side."""
@@ -116,7 +122,7 @@ def torque_air_vs_water(air, water=None, joints: Sequence[int] | None = None, wa
         if water is not None:
             w = _every(water.t)
             ax.plot(water.t[w], water.tau[w, i], color=WATER, label=water_label)
-        ax.set_ylabel("torque (N m)")
+        ax.set_ylabel(_effort_label(air, i))
         ax.set_title(_title(air.joint_names[i], i), loc="left")
     axes[0].legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=2, frameon=False)
     axes[-1].set_xlabel("time (s)")
@@ -150,7 +156,7 @@ def torque_breakdown(run, joints: Sequence[int] | None = None, min_share: float 
             up, down = up + pos, down + neg
             shown.add(n)
         ax.plot(t, run.tau[k, i], color="black", linewidth=1.0, label="total" if i == joints[0] else None)
-        ax.set_ylabel("torque (N m)")
+        ax.set_ylabel(_effort_label(run, i))
         ax.set_title(_title(run.joint_names[i], i), loc="left")
     axes[-1].set_xlabel("time (s)")
     _style(fig)

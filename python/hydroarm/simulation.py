@@ -242,6 +242,9 @@ class SimulationResult:
     period: float = float("nan")
     steps: int = 0
     rejected: int = 0
+    #: each joint's type (``"revolute"``, ``"continuous"``, ``"prismatic"``), where known:
+    #: a prismatic joint's ``tau`` is a force, N, and its ``q`` a length, m
+    joint_types: list[str] | None = None
 
     @property
     def error(self) -> np.ndarray:
@@ -367,6 +370,7 @@ def simulate(
         t=r["t"], q=r["q"], qd=r["qd"], qdd=r["qdd"], tau=r["tau"], q_ref=r["q_ref"], qd_ref=r["qd_ref"],
         qdd_ref=r["qdd_ref"], terms=dict(r["terms"]), joint_names=list(arm.joint_names), gains=dict(r["gains"]),
         period=float(r["period"]), steps=int(r["steps"]), rejected=int(r["rejected"]),
+        joint_types=list(arm.joint_types),
     )
 
 
