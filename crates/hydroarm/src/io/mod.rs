@@ -574,6 +574,7 @@ fn parent_of(field: &str, parent: &Option<String>, names: &[String], before: usi
     }
     match names[..before].iter().position(|n| n == p) {
         Some(k) => Ok(Some(k)),
+        None if names.get(before) == Some(p) && field.starts_with("link[") => err(field, format!("{p:?} is this link itself: a link cannot be its own parent")),
         None if names[before..].iter().any(|n| n == p) => {
             err(field, format!("{p:?} comes later in the file: a link's parent must come before it"))
         }

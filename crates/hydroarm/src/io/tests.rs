@@ -535,3 +535,17 @@ fn fuzz_no_input_panics() {
     // the mutations reach both outcomes often (a fuzz that only ever fails to parse tests little)
     assert!(loaded > 2000 && refused > 20_000, "loaded {loaded}, refused {refused}");
 }
+
+#[test]
+fn a_parent_must_come_before_and_not_be_the_link_itself() {
+    let link = |name: &str, parent: &str| {
+        format!("[[link]]\nname = \"{name}\"\nparent = \"{parent}\"\nmass = 1.0\ninertia = [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]\n")
+    };
+    let file = |links: &str| format!("[model]\nname = \"t\"\n{links}");
+    let e = load_str(&file(&link("a", "a")), "t.toml").unwrap_err().to_string();
+    assert!(e.contains("link[1].parent") && e.contains("its own parent"), "{e}");
+    let e = load_str(&file(&(link("a", "base") + &link("b", "c") + &link("c", "a"))), "t.toml").unwrap_err().to_string();
+    assert!(e.contains("link[2].parent") && e.contains("comes later"), "{e}");
+    let m = load_str(&file(&(link("a", "base") + &link("b", "a") + &link("c", "a"))), "t.toml").unwrap();
+    assert_eq!(m.parents, vec![None, Some(0), Some(0)]);
+}
