@@ -377,12 +377,6 @@ impl Model {
         })
     }
 
-    /// The body whose joint is the nearest moving one at or above frame `k` (`None`: the
-    /// frame is on the base).
-    pub fn frame_body(&self, k: usize) -> Option<usize> {
-        self.frames[k].body
-    }
-
     /// A copy of this arm in another fluid (`None`: vacuum/air).
     pub fn with_fluid(&self, fluid: Option<Fluid>) -> Model {
         let mut m = self.clone();

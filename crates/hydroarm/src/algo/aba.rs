@@ -63,7 +63,7 @@ pub(crate) fn aba_t<T: Real>(
     }
     if drag_after {
         // p^A_i -= f_drag,i(v_r,i): every cylinder of the arm at once, in SIMD lanes
-        drag_stage(model, data);
+        drag_stage(model, &data.vr, &mut data.drag);
         for (p, d) in data.pa.iter_mut().zip(&data.drag) {
             *p -= *d;
         }

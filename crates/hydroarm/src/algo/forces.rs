@@ -9,7 +9,6 @@
 //! and first moment (`BodyDynamics::net`). Hydrodynamic forces follow Kirchhoff's equations
 //! in the velocity relative to the fluid (Fossen 2011, §6.4 and §10.3).
 
-use super::Data;
 use crate::hydro::cylinder_drag_t;
 use crate::model::Model;
 use crate::simd::Real;
@@ -123,17 +122,11 @@ pub(crate) fn body_force_t<T: Real>(
     p.unwrap_or_else(S6::zero)
 }
 
-/// `data.drag[i]`: the drag of every body from its relative velocity `data.vr[i]`, all
+/// `drag[i]`: the drag of every body from its relative velocity `vr[i]`, all
 /// cylinders of the arm at once — side by side in SIMD lanes for one state, two at a time
 /// for a batch whose lanes are states.
 #[inline(always)]
-pub(crate) fn drag_stage<T: Real>(model: &Model, data: &mut Data<T>) {
-    drag_of(model, &data.vr, &mut data.drag);
-}
-
-/// `drag[i]` from `vr[i]`, as [`drag_stage`].
-#[inline(always)]
-pub(crate) fn drag_of<T: Real>(model: &Model, vr: &[S6<T>], drag: &mut [S6<T>]) {
+pub(crate) fn drag_stage<T: Real>(model: &Model, vr: &[S6<T>], drag: &mut [S6<T>]) {
     if T::LANES == 1 {
         model.drag_pack.drag(vr, drag);
     } else {
@@ -181,7 +174,8 @@ pub(crate) fn body_parts_t<T: Real>(
     } else {
         S6::zero()
     };
-    let payload = if model.payload.is_some() && body.payload_weight.0 > 0.0 {
+    // (only the payload's body holds a mass there)
+    let payload = if body.payload_rigid.m > 0.0 {
         rigid_force(&body.payload_rigid, &a, v) - weight_wrench(body.payload_weight, g) + weight_wrench(body.payload_buoyancy, g)
     } else {
         S6::zero()

@@ -1,6 +1,6 @@
 //! Recursive Newton–Euler inverse dynamics on a tree, in water or in vacuum.
 
-use super::forces::{base_current, body_force_t, drag_of, weight_wrench, Terms, BIAS, DRAG, GRAVITY};
+use super::forces::{base_current, body_force_t, drag_stage, weight_wrench, Terms, BIAS, DRAG, GRAVITY};
 use super::{check_len, Data};
 use crate::error::{Error, Result};
 use crate::model::Model;
@@ -118,7 +118,7 @@ pub(crate) fn rnea_tree<T: Real, const BATCH: bool, const CHAIN: bool>(
     }
     if drag_after {
         // f_i -= f_drag,i(v_r,i)
-        drag_of(model, vr, drag);
+        drag_stage(model, vr, drag);
         for (f, d) in fs.iter_mut().zip(drag.iter()) {
             *f -= *d;
         }

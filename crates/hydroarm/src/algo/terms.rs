@@ -89,7 +89,7 @@ fn terms_kinematics(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
         data.vr[i] = S6::new(v.w, v.v - u);
     }
     if model.fluid.is_some() {
-        drag_stage(model, data);
+        drag_stage(model, &data.vr, &mut data.drag);
     } else {
         data.drag.iter_mut().for_each(|d| *d = S6::zero());
     }

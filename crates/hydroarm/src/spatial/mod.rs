@@ -748,10 +748,6 @@ impl Sym6<f64> {
     pub fn from_mat6(m: &Mat6) -> Self {
         Sym6::splat(m)
     }
-    /// The 6×6 matrix.
-    pub fn to_mat6(&self) -> Mat6 {
-        self.lane(0)
-    }
 }
 
 #[cfg(test)]
