@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Build the project into ./.venv: the Rust engine, its Python bindings and the package,
-# with the test dependencies. Idempotent; needs only python3 (3.11+), cargo and the registries.
+# Build the project into ./.venv: the Rust engine, its Python bindings and the package.
+# `setup.sh` alone installs what the main job needs; `setup.sh test,study` adds the extras
+# (the test peers pin and mujoco, pytest; Dask and Parquet for sweeps). Idempotent; needs
+# only python3 (3.11+), cargo and the registries.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
@@ -17,6 +19,7 @@ if [ ! -x .venv/bin/pip ]; then
 fi
 .venv/bin/python -m pip install -q --upgrade 'pip>=24' 'maturin>=1.7,<2'
 # maturin develop builds the extension in release mode and installs the package editable,
-# with the test extras (pin, mujoco, pytest, hypothesis)
-VIRTUAL_ENV="$PWD/.venv" .venv/bin/maturin develop --release --extras test -q
+# with the extras asked for
+EXTRAS=${1:-}
+VIRTUAL_ENV="$PWD/.venv" .venv/bin/maturin develop --release ${EXTRAS:+--extras "$EXTRAS"} -q
 .venv/bin/python -c "import hydroarm" 

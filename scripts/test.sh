@@ -3,7 +3,7 @@
 # cross-checks against Pinocchio and MuJoCo, symbolic layer).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh
+bash scripts/setup.sh test,study
 # the page tests open hydroarm's HTML in headless Chromium (Debian's package)
 if ! command -v chromium >/dev/null 2>&1; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then

@@ -11,6 +11,7 @@ Units are SI, angles radians; frames and sign conventions are in ``docs/notation
 """
 
 from ._core import (
+    INERTIAL_PARAMETER_NAMES,
     TERM_NAMES,
     Arm,
     Fluid,
@@ -153,11 +154,18 @@ __all__ = [
     "SEAWATER",
     "FRESHWATER",
     "TERM_NAMES",
+    "INERTIAL_PARAMETER_NAMES",
+    "identify",
+    "design_excitation",
+    "with_parameters",
     "builtin_models",
     "builtin_source",
     "load",
     "loads",
     "symbolic",
+    "sweep",
+    "read_sweep",
+    "size",
 ]
 
 
@@ -167,4 +175,26 @@ def __getattr__(name):
         import importlib
 
         return importlib.import_module(".symbolic", __name__)
+    if name in ("identify", "design_excitation"):
+        from . import identify
+
+        return getattr(identify, name)
+    if name == "with_parameters":
+        from .parameters import with_parameters
+
+        return with_parameters
+    # Dask, pandas and pyarrow (the ``study`` extras) on first use of a study's names
+    if name == "sweep":
+        import importlib
+
+        # the module hydroarm/sweep.py, callable as ``ha.sweep(spec, out, ...)``
+        return importlib.import_module(".sweep", __name__)
+    if name == "read_sweep":
+        from .sweep import read
+
+        return read
+    if name == "size":
+        from .sizing import size
+
+        return size
     raise AttributeError(f"module 'hydroarm' has no attribute {name!r}")

@@ -19,6 +19,9 @@ from numpy.typing import ArrayLike, NDArray
 
 TERM_NAMES: list[str]
 """Names of the parts of :meth:`Arm.torque_terms`, in order."""
+INERTIAL_PARAMETER_NAMES: list[str]
+"""A body's ten inertial parameters, in the order of :meth:`Arm.regressor`'s columns and
+:meth:`Arm.inertial_parameters`: ``mass, mx, my, mz, ixx, ixy, iyy, ixz, iyz, izz``."""
 
 BREAKDOWN_NAMES: list[str]
 """Names of the parts of a simulation's torque breakdown: :data:`TERM_NAMES`, then the drives'
@@ -176,6 +179,15 @@ class Arm:
     def mass_matrix(self, q: ArrayLike) -> NDArray[np.float64]:
         """The joint-space mass matrix ``D'(q)`` with the added mass, ``(n, n)`` (or
         ``(N, n, n)``); symmetric positive definite."""
+    def regressor(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> NDArray[np.float64]:
+        """The inertial regressor ``Y(q, qd, qdd)``, ``(n, 10 n)`` (or ``(N, n, 10 n)``): ten
+        columns per body in the order of ``INERTIAL_PARAMETER_NAMES``, so that
+        ``Y @ arm.inertial_parameters().ravel()`` is the torque the arm needs in vacuum (the
+        fluid's forces are not in it). A fixed base only."""
+    def inertial_parameters(self) -> NDArray[np.float64]:
+        """Each body's ten inertial parameters, link and payload together, ``(n, 10)``:
+        mass (kg), first moment ``m c`` (kg m) and inertia about the body origin (kg m²),
+        body coordinates, in the order of ``INERTIAL_PARAMETER_NAMES``."""
     def forward_dynamics(
         self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike, fext: ArrayLike | None = None
     ) -> NDArray[np.float64]:

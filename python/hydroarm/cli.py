@@ -1,4 +1,5 @@
-"""The ``hydroarm`` command line: ``info``, ``simulate``, ``derive``.
+"""The ``hydroarm`` command line: ``info``, ``simulate``, ``derive``, ``export``, ``view``,
+``sweep``, ``size``, ``identify``.
 
 Each subcommand lives in ``hydroarm/commands/<name>.py`` with two functions,
 ``add_arguments(parser)`` and ``run(args) -> int``. Errors a user can fix (a bad model file,
@@ -18,6 +19,9 @@ COMMANDS = {
     "derive": "derive the closed-form dynamics D'(q), H(q, qd), G(q), T(q, qd) and export them",
     "export": "write the model as its model file (TOML), a URDF with UUV Simulator's plugin block, or MJCF for MuJoCo",
     "view": "write a self-contained HTML page drawing the arm: frames, wet geometry, centres of mass and buoyancy",
+    "sweep": "run a design study: a grid or samples of variants on Dask, one Parquet row per run (resumable)",
+    "size": "size each joint's drive from a sweep: torque-speed points, percentiles, the motors that fit",
+    "identify": "fit the arm's inertial and hydrodynamic parameters to a log of motion and torque",
 }
 
 

@@ -615,6 +615,40 @@ impl Arm {
         matrix_out(py, &rows, n, n, out)
     }
 
+    /// The inertial regressor `Y(q, q̇, q̈)`: `(n, 10 n)` or `(N, n, 10 n)`, ten columns per
+    /// body in the order of `INERTIAL_PARAMETER_NAMES`; `Y @ arm.inertial_parameters().ravel()`
+    /// is the torque the arm needs in vacuum. A fixed base only.
+    fn regressor<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.model.dof();
+        if self.model.floating() {
+            return Err(to_py(hydroarm::Error::model(
+                "vehicle",
+                "the inertial regressor is for an arm on a fixed base (arm.held_still() gives one)",
+            )));
+        }
+        let rows = state_args(py, &[("q", q), ("qd", qd), ("qdd", qdd)], self.model.nq(), self.model.nv())?;
+        let out = self.eval(py, &rows, n * 10 * n, |data, x, out| {
+            out.copy_from_slice(hydroarm::algo::regressor(&self.model, data, x[0], x[1], x[2])?);
+            Ok(())
+        })?;
+        matrix_out(py, &rows, n, 10 * n, out)
+    }
+
+    /// Each body's ten inertial parameters, link and payload together: `(n, 10)`, in the
+    /// order of `INERTIAL_PARAMETER_NAMES` (mass kg, first moment `m c` kg m, inertia about
+    /// the body origin kg m², body coordinates).
+    fn inertial_parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pi = hydroarm::algo::inertial_parameters(&self.model);
+        let n = self.model.dof();
+        Ok(numpy::PyArray1::from_vec(py, pi).reshape([n, 10])?.into_any())
+    }
+
     /// Joint accelerations `q̈` under torques `tau` (articulated-body algorithm).
     #[pyo3(signature = (q, qd, tau, fext = None))]
     fn forward_dynamics<'py>(
@@ -912,6 +946,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SimulationError", py.get_type::<SimulationError>())?;
     m.add("ModelWarning", py.get_type::<ModelWarning>())?;
     m.add("TERM_NAMES", TERM_NAMES.to_vec())?;
+    m.add("INERTIAL_PARAMETER_NAMES", hydroarm::algo::PARAMETER_NAMES.to_vec())?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(loads, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_models, m)?)?;

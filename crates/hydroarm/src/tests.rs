@@ -609,3 +609,43 @@ fn breakdown_after_aba_equals_the_breakdown() {
         }
     }
 }
+
+#[test]
+fn the_regressor_times_the_inertial_parameters_is_the_torque_in_vacuum() {
+    use crate::algo::{inertial_parameters, regressor};
+    let mut rng = Lcg(31);
+    let mut arms: Vec<Model> = (1..=7).map(|n| random_arm(&mut rng, n, n % 2 == 0)).collect();
+    // a tree (the Alpha 5's jaws) and the seed arm in water, payload included
+    arms.push(load_builtin("alpha5").unwrap());
+    arms.push(load_builtin("lin2010").unwrap());
+    for arm in &arms {
+        let (n, dry) = (arm.dof(), arm.with_fluid(None));
+        let pi = inertial_parameters(arm);
+        assert_eq!(pi.len(), 10 * n);
+        let mut data = Data::new(arm);
+        let mut dry_data = Data::new(&dry);
+        for _ in 0..5 {
+            let (q, qd, qdd) = (rng.vec(n, 2.0), rng.vec(n, 1.5), rng.vec(n, 3.0));
+            let y = regressor(arm, &mut data, &q, &qd, &qdd).unwrap().to_vec();
+            let tau: Vec<f64> = (0..n).map(|j| (0..10 * n).map(|k| y[j * 10 * n + k] * pi[k]).sum()).collect();
+            let want = inverse_dynamics(&dry, &mut dry_data, &q, &qd, &qdd).unwrap();
+            assert!(close(&tau, want, 1e-12), "{}: {tau:?} vs {want:?}", arm.name);
+            // a body's columns vanish on the joints that do not carry it
+            for i in 0..n {
+                for j in 0..n {
+                    let mut a = Some(i);
+                    while a.is_some_and(|b| b != j) {
+                        a = arm.parents[a.unwrap()];
+                    }
+                    if a.is_none() {
+                        assert!((0..10).all(|k| y[j * 10 * n + 10 * i + k] == 0.0));
+                    }
+                }
+            }
+        }
+    }
+    let floating = load_builtin("bluerov2_alpha5").unwrap();
+    let mut data = Data::new(&floating);
+    let (q, v) = (vec![0.0; floating.nq()], vec![0.0; floating.nv()]);
+    assert!(regressor(&floating, &mut data, &q, &v, &v).is_err());
+}

@@ -65,6 +65,8 @@ pub struct Data<T: Real = f64> {
     /// Mass matrix, added mass included, row-major (crba); `nv × nv` (`D'(q)` for a fixed
     /// base).
     pub m: Vec<T>,
+    /// The inertial regressor `Y`, row-major (regressor); `n × 10 n`.
+    pub y: Vec<T>,
     /// A floating base's velocity `v_0`, body coordinates, `[ω; v]` (set from the state by
     /// the checked entry points; zero for a fixed base).
     pub base_v: S6<T>,
@@ -127,6 +129,7 @@ impl<T: Real> Data<T> {
             tau: vec![T::zero(); n],
             qdd: vec![T::zero(); m],
             m: vec![T::zero(); m * m],
+            y: vec![],
             f_base: S6::zero(),
             base_v: S6::zero(),
             base_a: S6::zero(),

@@ -1,6 +1,6 @@
 //! Algorithms: free functions over a [`Model`](crate::Model) and a [`Data`] workspace, in
 //! pipeline order — kinematics, the body forces ([`forces`]: weight, buoyancy, added-mass
-//! velocity terms, drag), RNEA, CRBA, ABA, the torque breakdown, and batches of states.
+//! velocity terms, drag), RNEA, CRBA, ABA, the torque breakdown, the inertial regressor, and batches of states.
 //!
 //! Each public function checks the sizes of its arguments once and then runs unchecked loops.
 //! All are in body coordinates with `[angular; linear]` spatial vectors (`docs/notation.md`),
@@ -13,6 +13,7 @@ pub mod data;
 pub mod floating;
 pub mod forces;
 pub mod kinematics;
+pub mod regressor;
 pub mod rnea;
 pub mod terms;
 
@@ -23,6 +24,7 @@ pub use crba::mass_matrix;
 pub use data::Data;
 pub use forces::{Terms, BIAS, DRAG, GRAVITY};
 pub use kinematics::{forward_kinematics, frame_jacobian, frame_pose, jacobian, tool_pose};
+pub use regressor::{inertial_parameters, regressor, PARAMETER_NAMES};
 pub use rnea::{base_wrench, bias, drag, gravity, inverse_dynamics, rnea};
 pub use terms::{torque_terms, TorqueTerms, TERM_NAMES};
 
