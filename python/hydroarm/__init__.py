@@ -176,9 +176,9 @@ def __getattr__(name):
 
         return importlib.import_module(".symbolic", __name__)
     if name in ("identify", "design_excitation"):
-        from . import identify
+        from . import identification
 
-        return getattr(identify, name)
+        return getattr(identification, name)
     if name == "with_parameters":
         from .parameters import with_parameters
 

@@ -91,6 +91,16 @@ def own_volume(entry: dict) -> tuple[float, np.ndarray]:
     return volume, cob
 
 
+def pin_derived(entry: dict) -> None:
+    """Write out what a link table leaves to defaults that follow other values — its centre
+    of buoyancy (the cylinders' centroid or the com) and its lumped bodies' points (the centre
+    of buoyancy) — so that changing its com, volume or cob changes only that."""
+    if "cob" not in entry:
+        entry["cob"] = own_volume(entry)[1].tolist()
+    for body in entry.get("lumped", []):
+        body.setdefault("at", list(entry["cob"]))
+
+
 def _matrix(entry: dict, key: str) -> np.ndarray:
     m = entry.get(key)
     if m is None:
@@ -129,17 +139,15 @@ def _set_in(arm, doc: dict, name: str, value: float) -> None:
             _fail(arm, name, "a payload takes 'mass' or 'volume'")
         doc["payload"][parts[1]] = value
         return
-    # the link (a link's name may hold dots: take the longest that is one)
+    # a joint's drive, then a link (a name may hold dots: take the longest that is one)
+    joints = _joint_names(doc)
+    if parts[-1] in DRIVE and ".".join(parts[:-1]) in joints:
+        _set_drive(doc, joints, ".".join(parts[:-1]), parts[-1], value)
+        return
     for k in range(len(parts) - 1, 0, -1):
         link = ".".join(parts[:k])
         if link in links:
             _set_link(arm, doc, links[link], link, parts[k:], name, value)
-            return
-    joints = _joint_names(doc)
-    for k in range(len(parts) - 1, 0, -1):
-        joint = ".".join(parts[:k])
-        if joint in joints and parts[k:] and parts[k] in DRIVE and len(parts) == k + 1:
-            _set_drive(doc, joints, joint, parts[k], value)
             return
     _fail(arm, name, f"no such parameter (links: {', '.join(links) or 'none'})")
 
@@ -166,14 +174,13 @@ def _set_drive(doc: dict, joints: list[str], joint: str, key: str, value: float)
 def _set_link(arm, doc: dict, entry: dict, link: str, rest: list[str], name: str, value: float) -> None:
     key = rest[0]
     if rest == ["mass"] or rest == ["volume"]:
-        if key == "volume" and "cob" not in entry:
-            # the centre of buoyancy stays where it was (it followed the cylinders or the com)
-            entry["cob"] = own_volume(entry)[1].tolist()
+        # the centre of buoyancy and the lumped bodies stay where they were
+        pin_derived(entry)
         entry[key] = value
         return
     if key in ("com", "cob") and len(rest) == 2 and rest[1] in _XYZ:
-        if key == "cob" and "cob" not in entry:
-            entry["cob"] = own_volume(entry)[1].tolist()
+        pin_derived(entry)
+        if key == "cob":
             entry.setdefault("volume", own_volume(entry)[0])
         p = list(entry.get(key, [0.0, 0.0, 0.0]))
         p[_XYZ.index(rest[1])] = value
@@ -246,16 +253,14 @@ def get_parameter(arm, name: str) -> float | None:
         return vals.pop() if len(vals) == 1 else None
     if parts[0] == "payload" and len(parts) == 2 and "payload" in doc:
         return float(doc["payload"].get(parts[1], 0.0))
+    joints = _joint_names(doc)
+    if parts[-1] in DRIVE and ".".join(parts[:-1]) in joints:
+        old = doc.get("simulation", {}).get("actuator", {}).get(parts[-1], 0.0)
+        return float(old[joints.index(".".join(parts[:-1]))] if isinstance(old, list) else old)
     for k in range(len(parts) - 1, 0, -1):
         link = ".".join(parts[:k])
         if link in links:
             return _get_link(arm, links[link], link, parts[k:], name)
-    joints = _joint_names(doc)
-    for k in range(len(parts) - 1, 0, -1):
-        joint = ".".join(parts[:k])
-        if joint in joints and len(parts) == k + 1 and parts[k] in DRIVE:
-            old = doc.get("simulation", {}).get("actuator", {}).get(parts[k], 0.0)
-            return float(old[joints.index(joint)] if isinstance(old, list) else old)
     _fail(arm, name, "no such parameter")
 
 
@@ -291,4 +296,5 @@ def _get_link(arm, entry: dict, link: str, rest: list[str], name: str):
     _fail(arm, name, f"link {link!r} has no parameter {'.'.join(rest)!r}")
 
 
-__all__ = ["ParameterError", "with_parameters", "get_parameter", "document", "arm_from_document", "link_entries", "own_volume"]
+__all__ = ["ParameterError", "with_parameters", "get_parameter", "document", "arm_from_document", "link_entries", "own_volume",
+           "pin_derived"]

@@ -271,6 +271,38 @@ def torque_by_mode(runs: Mapping[str, object], joints: Sequence[int] | None = No
     return _legend_above(_style(fig), axes[-1])
 
 
+def identified_torque(fit):
+    """Each joint's measured torque (grey) against the identified model's prediction (blue)
+    along the log: :func:`hydroarm.identify`'s result."""
+    n = len(fit.joint_names)
+    fig, axes = _figure(n)
+    a = _every(fit.t)
+    for i, ax in enumerate(axes):
+        ax.plot(fit.t[a], fit.measured[a, i], color=AIR, linewidth=0.8, label="measured")
+        ax.plot(fit.t[a], fit.predicted[a, i], color=WATER, label="identified model")
+        ax.set_ylabel("torque (N m)")
+        ax.set_title(_title(fit.joint_names[i], i), loc="left")
+    axes[0].legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=2, frameon=False)
+    axes[-1].set_xlabel("time (s)")
+    return _style(fig)
+
+
+def identification_residuals(fit):
+    """Each joint's residual (measured minus predicted torque) over time, with its ±1σ band."""
+    n = len(fit.joint_names)
+    fig, axes = _figure(n, height=1.5)
+    a = _every(fit.t)
+    r = fit.residuals
+    for i, ax in enumerate(axes):
+        ax.plot(fit.t[a], r[a, i], color=WATER, linewidth=0.6)
+        s = float(fit.sigma[i])
+        ax.axhspan(-s, s, color=AIR, alpha=0.15, linewidth=0)
+        ax.set_ylabel("residual (N m)")
+        ax.set_title(f"{_title(fit.joint_names[i], i)}: σ = {s:.3g} N m", loc="left")
+    axes[-1].set_xlabel("time (s)")
+    return _style(fig)
+
+
 def save(fig, path: str | os.PathLike, formats: Sequence[str] = ("png", "svg")) -> list[Path]:
     """Write ``fig`` as ``path`` with each suffix in ``formats`` (atomically), close it, and
     return the paths written."""

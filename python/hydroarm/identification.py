@@ -38,6 +38,7 @@ from .parameters import (
     get_parameter,
     link_entries,
     own_volume,
+    pin_derived,
 )
 
 #: The parameter groups ``identify`` takes by name (besides single parameter names).
@@ -86,6 +87,9 @@ class Log:
         index = {h: k for k, h in enumerate(header)}
         if "t" not in index:
             raise IdentificationError(f"{path}:1: no column 't' (time, s)")
+        missing = [f"q.{j}" for j in joint_names if f"q.{j}" not in index]
+        if missing:
+            raise IdentificationError(f"{path}:1: no column {missing[0]!r} (columns q.<joint> for {', '.join(joint_names)})")
         data = []
         for line, r in enumerate(rows[1:], start=2):
             if not r or not any(c.strip() for c in r):
@@ -433,6 +437,7 @@ class LinearModel:
             else:
                 _apply(doc, setting, theta[k])
         for body, vals in buoy.items():
+            pin_derived(links[body])
             v0, b0 = own_volume(links[body])
             v = vals.get(None, v0)
             moment = np.array([vals.get(k, v0 * b0[k]) for k in range(3)])
@@ -480,6 +485,7 @@ def _apply(doc: dict, setting: dict, value: float) -> None:
         _set_in(_NoArm, doc, setting["set"], value)
         return
     entry = link_entries(doc)[setting["buoyancy"]]
+    pin_derived(entry)
     v0, b0 = own_volume(entry)
     if setting["axis"] is None:
         moment = v0 * b0 if v0 > 0 else setting["base"] * setting["b0"]
@@ -521,8 +527,7 @@ def _add_inertial(entry: dict, delta: np.ndarray, name: str) -> None:
     if ev[0] <= 0 or ev[2] > ev[0] + ev[1] + 1e-12 * ev[2]:
         raise IdentificationError(f"the fitted inertia of {name!r} is not physical (principal moments {ev[0]:.4g}, {ev[1]:.4g}, "
                                   f"{ev[2]:.4g} kg m²; fit with physical=True)")
-    if "cob" not in entry and "volume" in entry and not entry.get("cylinders"):
-        entry["cob"] = list(map(float, entry.get("com", [0, 0, 0])))  # buoyancy stays where it was
+    pin_derived(entry)  # buoyancy and the lumped bodies stay where they were
     entry["mass"], entry["com"], entry["inertia"] = float(m), c.tolist(), ic.tolist()
 
 
@@ -935,11 +940,19 @@ def design_excitation(arm, parameters: Sequence[str] = ("inertial",), *, base_fr
     if best is None:
         raise IdentificationError("design_excitation: no trajectory within the limits was found (widen them or lower the base frequency)")
     a, b = unpack(best[1])
+    # the limits held at the design's samples; between them, on a fine grid, scale the
+    # motion down to meet them exactly
+    fine = np.linspace(0, T, 40 * L * 8, endpoint=False)
+    q, qd, qdd = _fourier(q0, a, b, base_frequency, fine)
+    over = max(1.0, float(np.max(np.abs(qd) / vmax)), float(np.max(np.abs(qdd) / amax)),
+               float(np.max((q - q0) / (qhi - q0))), float(np.max((q - q0) / (qlo - q0))))
+    a, b = a / over, b / over
+    cond = cond_of(*_fourier(q0, a, b, base_frequency, t))
     seed_cond = None
     if seed_ref is not None:
         ts = np.linspace(0, seed_ref[0], samples, endpoint=False)
         seed_cond = cond_of(*seed_ref[2](ts))
-    return Excitation(base_frequency=base_frequency, offset=q0, a=a, b=b, condition=math.exp(best[0]), seed_condition=seed_cond)
+    return Excitation(base_frequency=base_frequency, offset=q0, a=a, b=b, condition=cond, seed_condition=seed_cond)
 
 
 def _seed_reference(arm):
