@@ -753,7 +753,7 @@ def _physical_fit(model: LinearModel, A, y, W, theta0, prior, ind) -> np.ndarray
     x0 = np.maximum(x0, lo)
     scale = np.where(np.isnan(prior), 1.0, np.maximum(np.abs(prior), 1e-3))
     ref = np.where(np.isnan(prior), theta0, prior)
-    lam = 1e-6 * float(np.sum((A * W[:, None]) ** 2)) / max(P, 1)
+    lam = 1e-10 * float(np.sum((A * W[:, None]) ** 2)) / max(P, 1)
 
     def unpack(x):
         th = np.empty(P)
