@@ -185,12 +185,11 @@ def __getattr__(name):
         return with_parameters
     # Dask, pandas and pyarrow (the ``study`` extras) on first use of a study's names
     if name == "sweep":
-        import importlib
+        from .sweeps import sweep
 
-        # the module hydroarm/sweep.py, callable as ``ha.sweep(spec, out, ...)``
-        return importlib.import_module(".sweep", __name__)
+        return sweep
     if name == "read_sweep":
-        from .sweep import read
+        from .sweeps import read
 
         return read
     if name == "size":
