@@ -73,6 +73,30 @@ def test_summaries_are_the_figures_of_the_full_series(arm):
             np.testing.assert_allclose(s[name][k], want[name], rtol=1e-12, atol=1e-15, err_msg=f"run {k} {name}")
 
 
+def summary_of(r):
+    p = r.tau * r.qd
+    return {
+        "tau_peak": np.abs(r.tau).max(0), "tau_rms": np.sqrt((r.tau**2).mean(0)), "speed_peak": np.abs(r.qd).max(0),
+        "power_peak": np.abs(p).max(0), "energy": np.trapezoid(np.clip(p, 0, None), r.t, axis=0),
+        "error_peak": np.abs(r.error).max(0), "error_rms": np.sqrt((r.error**2).mean(0)),
+    }
+
+
+@pytest.mark.parametrize("controller", ["pd_feedforward", "computed_torque", "pid"])
+def test_runs_of_one_arm_in_lanes_equal_the_runs_alone(arm, controller):
+    # initial states, references and gains differ: the runs share SIMD lanes (13 of them: a
+    # full group and a part one at 4 or 8 lanes), and each summary is the run's alone
+    rng = np.random.default_rng(4)
+    runs = [{"initial_q": (rng.uniform(-0.05, 0.05, 3) + [0.0, 0.8, 0.0]).tolist(), "initial_qd": [0.0, 0.0, 0.0],
+             "reference": sim.Sine([0.3 + 0.02 * k, 0.2, 0.4], [0.2, 0.25, 0.15], offset=[0.0, 0.8, 0.0]),
+             "controller": {"kind": controller, "bandwidth": 4.0 + 0.2 * k}} for k in range(13)]
+    s = ha.simulate_batch(arm, runs, duration=0.5)
+    for k, v in enumerate(runs):
+        want = summary_of(ha.simulate(arm, duration=0.5, **v))
+        for name in ha.simulation.SUMMARY_NAMES:
+            np.testing.assert_allclose(s[name][k], want[name], rtol=1e-12, atol=1e-15, err_msg=f"run {k} {name}")
+
+
 def test_a_bad_variant_or_a_failed_run_is_named(arm):
     with pytest.raises(ValueError, match=r"run 1: .*dt"):
         ha.simulate_batch(arm, [{}, {"dt": -1.0}], duration=0.1)

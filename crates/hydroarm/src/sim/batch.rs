@@ -4,7 +4,7 @@
 
 use rayon::prelude::*;
 
-use super::{simulate, Simulation, Trajectory};
+use super::{lanes, simulate, Simulation, Trajectory};
 use crate::error::{Error, Result};
 use crate::model::Model;
 
@@ -34,44 +34,72 @@ impl RunSummary {
     /// The summary of a run.
     pub fn of(run: &Trajectory) -> RunSummary {
         let n = run.dof;
-        let samples = run.t.len();
-        let mut s = RunSummary {
-            tau_peak: vec![0.0; n],
-            tau_rms: vec![0.0; n],
-            speed_peak: vec![0.0; n],
-            power_peak: vec![0.0; n],
-            energy: vec![0.0; n],
-            error_peak: vec![0.0; n],
-            error_rms: vec![0.0; n],
-        };
-        for k in 0..samples {
-            for i in 0..n {
-                let j = k * n + i;
-                let (tau, qd, e) = (run.tau[j], run.qd[j], run.q_ref[j] - run.q[j]);
-                s.tau_peak[i] = s.tau_peak[i].max(tau.abs());
-                s.tau_rms[i] += tau * tau;
-                s.speed_peak[i] = s.speed_peak[i].max(qd.abs());
-                s.power_peak[i] = s.power_peak[i].max((tau * qd).abs());
-                s.error_peak[i] = s.error_peak[i].max(e.abs());
-                s.error_rms[i] += e * e;
-                if k > 0 {
-                    let jp = j - n;
-                    let (p0, p1) = ((run.tau[jp] * run.qd[jp]).max(0.0), (tau * qd).max(0.0));
-                    s.energy[i] += 0.5 * (p0 + p1) * (run.t[k] - run.t[k - 1]);
-                }
-            }
+        let mut acc = SummaryAcc::new(n);
+        for k in 0..run.t.len() {
+            let j = k * n;
+            acc.push(run.t[k], |i| (run.q[j + i], run.qd[j + i], run.tau[j + i], run.q_ref[j + i]));
         }
-        let m = samples.max(1) as f64;
-        for i in 0..n {
-            s.tau_rms[i] = (s.tau_rms[i] / m).sqrt();
-            s.error_rms[i] = (s.error_rms[i] / m).sqrt();
-        }
-        s
+        acc.finish()
     }
 
     /// The fields in the order of [`SUMMARY_NAMES`].
     pub fn fields(&self) -> [&[f64]; 7] {
         [&self.tau_peak, &self.tau_rms, &self.speed_peak, &self.power_peak, &self.energy, &self.error_peak, &self.error_rms]
+    }
+}
+
+/// A [`RunSummary`] accumulated sample by sample, so that a run need not be kept: the same
+/// sums in the same order as [`RunSummary::of`] a whole trajectory.
+pub(crate) struct SummaryAcc {
+    s: RunSummary,
+    samples: usize,
+    t_prev: f64,
+    /// `max(τ q̇, 0)` at the previous sample, per joint.
+    p_prev: Vec<f64>,
+}
+
+impl SummaryAcc {
+    pub(crate) fn new(n: usize) -> Self {
+        let z = || vec![0.0; n];
+        SummaryAcc {
+            s: RunSummary { tau_peak: z(), tau_rms: z(), speed_peak: z(), power_peak: z(), energy: z(), error_peak: z(), error_rms: z() },
+            samples: 0,
+            t_prev: 0.0,
+            p_prev: z(),
+        }
+    }
+
+    /// One sample at `t`: `joint(i) = (q, q̇, τ, q_ref)` of joint `i`.
+    #[inline(always)]
+    pub(crate) fn push(&mut self, t: f64, joint: impl Fn(usize) -> (f64, f64, f64, f64)) {
+        let s = &mut self.s;
+        for i in 0..self.p_prev.len() {
+            let (q, qd, tau, qr) = joint(i);
+            let e = qr - q;
+            s.tau_peak[i] = s.tau_peak[i].max(tau.abs());
+            s.tau_rms[i] += tau * tau;
+            s.speed_peak[i] = s.speed_peak[i].max(qd.abs());
+            s.power_peak[i] = s.power_peak[i].max((tau * qd).abs());
+            s.error_peak[i] = s.error_peak[i].max(e.abs());
+            s.error_rms[i] += e * e;
+            let p = (tau * qd).max(0.0);
+            if self.samples > 0 {
+                s.energy[i] += 0.5 * (self.p_prev[i] + p) * (t - self.t_prev);
+            }
+            self.p_prev[i] = p;
+        }
+        self.samples += 1;
+        self.t_prev = t;
+    }
+
+    /// The summary of the samples pushed.
+    pub(crate) fn finish(mut self) -> RunSummary {
+        let m = self.samples.max(1) as f64;
+        for i in 0..self.p_prev.len() {
+            self.s.tau_rms[i] = (self.s.tau_rms[i] / m).sqrt();
+            self.s.error_rms[i] = (self.s.error_rms[i] / m).sqrt();
+        }
+        self.s
     }
 }
 
@@ -82,25 +110,63 @@ pub fn simulate_many(runs: &[(&Model, &Simulation)]) -> Vec<Result<Trajectory>> 
     each(runs, |m, s| simulate(m, s, None))
 }
 
-/// [`simulate_many`] keeping each run's [`RunSummary`] only: the trajectories are dropped as
-/// each run ends, so memory stays that of one run per thread.
+/// [`simulate_many`] keeping each run's [`RunSummary`] only, accumulated as the run goes
+/// (memory does not grow with the runs' length). Consecutive runs of one arm that differ
+/// only in their reference, gains and initial state run together in SIMD lanes, a run per
+/// lane ([`super::lanes`]); the others one at a time, without the torque breakdown (a
+/// summary does not need it).
 pub fn summarise_many(runs: &[(&Model, &Simulation)]) -> Vec<Result<RunSummary>> {
-    each(runs, |m, s| simulate(m, s, None).map(|t| RunSummary::of(&t)))
+    // groups of consecutive runs that can share lanes, up to the lane width
+    let w = lanes::width();
+    let mut groups: Vec<std::ops::Range<usize>> = Vec::new();
+    let ok: Vec<bool> = runs.iter().map(|(m, s)| s.check(m).is_ok()).collect();
+    let mut start = 0;
+    for k in 1..=runs.len() {
+        let joins = k < runs.len() && k - start < w && ok[start] && ok[k] && lanes::compatible(runs[start], runs[k]);
+        if !joins {
+            groups.push(start..k);
+            start = k;
+        }
+    }
+    let one = |k: usize| -> Result<RunSummary> {
+        let (m, s) = runs[k];
+        let mut s = s.clone();
+        s.record_terms = false;
+        simulate(m, &s, None).map(|t| RunSummary::of(&t))
+    };
+    let group = |g: &std::ops::Range<usize>| -> Vec<Result<RunSummary>> {
+        if g.len() > 1 {
+            let sims: Vec<&Simulation> = runs[g.clone()].iter().map(|(_, s)| *s).collect();
+            if let Some(out) = lanes::summarise_group(runs[g.start].0, &sims) {
+                return out.into_iter().map(Ok).collect();
+            }
+        }
+        // (one run, or a lane stopped: the runs alone say what and when)
+        g.clone().map(one).collect()
+    };
+    let out: Vec<Vec<Result<RunSummary>>> = if crate::algo::batch::pool_usable() && groups.len() > 1 {
+        groups.par_iter().map(group).collect()
+    } else {
+        groups.iter().map(group).collect()
+    };
+    out.into_iter().flatten().enumerate().map(|(k, r)| name_run(k, r)).collect()
+}
+
+/// A run's error, named (`run 3: …`, counted from 0).
+fn name_run<R>(k: usize, r: Result<R>) -> Result<R> {
+    r.map_err(|e| match e {
+        Error::Simulation { time, message } => Error::Simulation { time, message: format!("run {k}: {message}") },
+        Error::Value { arg, message } => Error::Value { arg: format!("run {k}: {arg}"), message },
+        Error::Shape { arg, expected, got } => Error::Shape { arg: format!("run {k}: {arg}"), expected, got },
+        other => other,
+    })
 }
 
 fn each<R: Send>(runs: &[(&Model, &Simulation)], f: impl Fn(&Model, &Simulation) -> Result<R> + Sync) -> Vec<Result<R>> {
-    let named = |k: usize, r: Result<R>| {
-        r.map_err(|e| match e {
-            Error::Simulation { time, message } => Error::Simulation { time, message: format!("run {k}: {message}") },
-            Error::Value { arg, message } => Error::Value { arg: format!("run {k}: {arg}"), message },
-            Error::Shape { arg, expected, got } => Error::Shape { arg: format!("run {k}: {arg}"), expected, got },
-            other => other,
-        })
-    };
     if crate::algo::batch::pool_usable() && runs.len() > 1 {
-        runs.par_iter().enumerate().map(|(k, (m, s))| named(k, f(m, s))).collect()
+        runs.par_iter().enumerate().map(|(k, (m, s))| name_run(k, f(m, s))).collect()
     } else {
-        runs.iter().enumerate().map(|(k, (m, s))| named(k, f(m, s))).collect()
+        runs.iter().enumerate().map(|(k, (m, s))| name_run(k, f(m, s))).collect()
     }
 }
 
@@ -141,6 +207,73 @@ mod tests {
         let one = many[3].as_ref().unwrap();
         let peak = (0..one.t.len()).map(|k| one.tau[k * 3 + 1].abs()).fold(0.0, f64::max);
         assert_eq!(sums[3].as_ref().unwrap().tau_peak[1], peak);
+    }
+
+    /// The largest difference between two summaries, relative to the larger figure of each
+    /// field and joint.
+    fn differ(a: &RunSummary, b: &RunSummary) -> f64 {
+        a.fields()
+            .iter()
+            .zip(b.fields())
+            .flat_map(|(x, y)| x.iter().zip(y).map(|(p, q)| (p - q).abs() / p.abs().max(q.abs()).max(1e-300)))
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn runs_in_lanes_equal_the_runs_one_at_a_time() {
+        // eleven runs of one arm (a group and a part group at any width): their own
+        // references, gains and initial states; every law; drives with friction and limits.
+        // (The lanes' rounding differs from one state's by an ulp here and there; a run whose
+        // joint sticks and slips on a Coulomb friction as large as its torque amplifies that
+        // to 1e-5 over 0.5 s, as it would any change of the last bit: these runs do not.)
+        let arm = crate::io::load_builtin("lin2010").unwrap();
+        for (law, choice) in [(Law::PdFeedforward, ModelChoice::Wet), (Law::ComputedTorque, ModelChoice::Dry), (Law::Pid, ModelChoice::Wet)] {
+            let sims: Vec<Simulation> = (0..11)
+                .map(|k| {
+                    let mut s = run_of(&arm, 0.1 + 0.05 * k as f64);
+                    s.controller.law = law;
+                    s.controller.model = choice;
+                    if law == Law::ComputedTorque {
+                        s.controller.kp = vec![100.0; 3];
+                        s.controller.kd = vec![20.0; 3];
+                    }
+                    if law == Law::Pid {
+                        s.controller.ki = vec![10.0, 1.0, 0.1];
+                    }
+                    s.controller.kp[0] *= 1.0 + 0.1 * k as f64;
+                    s.initial = Some((vec![0.01 * k as f64, 0.1, -0.02], vec![0.0, 0.05 * k as f64, 0.0]));
+                    s.actuators = vec![crate::sim::Actuator { viscous: 0.3, coulomb: 0.02, torque_limit: 60.0, ..crate::sim::Actuator::IDEAL }; 3];
+                    s.record_terms = false;
+                    s
+                })
+                .collect();
+            let runs: Vec<(&Model, &Simulation)> = sims.iter().map(|s| (&arm, s)).collect();
+            let many = summarise_many(&runs);
+            let mut worst = 0.0f64;
+            for (k, s) in sims.iter().enumerate() {
+                let one = RunSummary::of(&simulate(&arm, s, None).unwrap());
+                let d = differ(many[k].as_ref().unwrap(), &one);
+                assert!(d < 1e-12, "{law:?} run {k}: {d:e}\n{:?}\n{one:?}", many[k].as_ref().unwrap());
+                worst = worst.max(d);
+            }
+            eprintln!("{law:?}: lanes against single runs, largest relative difference {worst:e}");
+        }
+    }
+
+    #[test]
+    fn a_diverging_lane_leaves_its_group_to_the_single_runs() {
+        let arm = crate::io::load_builtin("lin2010").unwrap();
+        let good = run_of(&arm, 0.2);
+        let mut bad = good.clone();
+        bad.controller.kp = vec![1e9; 3];
+        let runs = [(&arm, &good), (&arm, &bad), (&arm, &good), (&arm, &good)];
+        let out = summarise_many(&runs);
+        let e = out[1].as_ref().unwrap_err().to_string();
+        assert!(e.contains("run 1") && e.contains("diverged"), "{e}");
+        let one = RunSummary::of(&simulate(&arm, &good, None).unwrap());
+        for k in [0, 2, 3] {
+            assert_eq!(out[k].as_ref().unwrap(), &one);
+        }
     }
 
     #[test]

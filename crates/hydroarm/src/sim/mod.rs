@@ -29,6 +29,7 @@
 mod batch;
 mod control;
 mod integrate;
+mod lanes;
 mod reference;
 mod vehicle;
 
@@ -133,7 +134,7 @@ impl Simulation {
     }
 
     /// Samples per controller tick.
-    fn ticks(&self) -> usize {
+    pub(crate) fn ticks(&self) -> usize {
         ((self.controller.period / self.dt).round() as usize).max(1)
     }
 
