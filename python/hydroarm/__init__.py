@@ -22,7 +22,7 @@ from ._core import (
     builtin_source,
     loads,
 )
-from . import _core
+from . import _core, _toml
 
 from .simulation import (
     BREAKDOWN_NAMES,

@@ -239,6 +239,10 @@ def builtin_models() -> list[str]:
 def builtin_source(name: str) -> str:
     """The TOML text of a built-in model."""
 
+def parse_toml(text: str, name: str) -> dict[str, Any]:
+    """A model file's text as a TOML document, by the model loader's own parser (TOML 1.1);
+    errors are ``ModelError`` naming ``name``, the line and the field (``hydroarm._toml``)."""
+
 def simulate_batch(arms: list[Arm], specs: list[dict[str, Any]], summary: bool = True) -> Any:
     """Many runs in parallel: ``arms[k]`` under ``specs[k]``. With ``summary``, a dict of
     ``SUMMARY_NAMES`` → ``(runs, n)`` arrays; else a list of ``simulate``'s dicts."""

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 import warnings
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
@@ -295,10 +294,9 @@ class _Model:
 def _source_doc(arm) -> dict | None:
     if arm.source is None:
         return None
-    try:
-        return tomllib.loads(arm.source)
-    except tomllib.TOMLDecodeError:
-        return None
+    from ._toml import document
+
+    return document(arm)
 
 
 PROBE = "__hydroarm_export_base__"
@@ -392,7 +390,7 @@ def vehicle_body(arm) -> dict | None:
 
 
 def dump_toml(doc: dict) -> str:
-    """A parsed model file (``tomllib``'s dict) written back as TOML."""
+    """A parsed model file (a dict of :mod:`hydroarm._toml`) written back as TOML."""
     lines: list[str] = []
 
     def table(path: list[str], t: dict, header: str | None) -> None:
@@ -422,6 +420,12 @@ def dump_toml(doc: dict) -> str:
     return "\n".join(lines).lstrip("\n") + "\n"
 
 
+def _toml_document(arm) -> dict:
+    from ._toml import document
+
+    return document(arm)
+
+
 def _same_fluid(a, b) -> bool:
     if a is None or b is None:
         return a is None and b is None
@@ -444,7 +448,7 @@ def to_toml(arm) -> str:
     payload_same = (arm.payload() is None) == (original.payload() is None)
     if fluid_same and payload_same:
         return arm.source
-    doc = tomllib.loads(arm.source)
+    doc = _toml_document(arm)
     changed = []
     if not fluid_same:
         if arm.fluid is None:

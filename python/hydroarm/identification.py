@@ -958,11 +958,9 @@ def design_excitation(arm, parameters: Sequence[str] = ("inertial",), *, base_fr
 def _seed_reference(arm):
     """The arm's own sine reference (its model file's), as ``(period, offset, states(t))``,
     or ``None``."""
-    import tomllib
+    from ._toml import document
 
-    if arm.source is None:
-        return None
-    ref = tomllib.loads(arm.source).get("simulation", {}).get("reference")
+    ref = document(arm).get("simulation", {}).get("reference")
     if not ref or ref.get("kind") != "sine":
         return None
     n = arm.dof

@@ -26,7 +26,6 @@ values into an arm. Nothing in a model file is evaluated: a name is looked up, n
 from __future__ import annotations
 
 import math
-import tomllib
 import warnings
 from collections.abc import Mapping
 
@@ -51,7 +50,9 @@ def document(arm) -> dict:
     """The arm's model file as a TOML document (a dict), with the arm's fluid and payload."""
     from .export import to_toml
 
-    return tomllib.loads(to_toml(arm))
+    from ._toml import loads
+
+    return loads(to_toml(arm), arm.file)
 
 
 def arm_from_document(arm, doc: dict, *, quiet: bool = False):

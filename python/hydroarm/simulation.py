@@ -19,7 +19,6 @@ from __future__ import annotations
 import csv
 import dataclasses
 import os
-import tomllib
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -223,7 +222,9 @@ def model_spec(arm) -> dict:
     """The ``[simulation]`` table of the arm's model file (``{}`` if it has none)."""
     if not arm.source:
         return {}
-    return tomllib.loads(arm.source).get("simulation", {})
+    from ._toml import document
+
+    return document(arm).get("simulation", {})
 
 
 #: The vehicle's series in a CSV: field → its columns' axis names (``vehicle.pose.qw``).

@@ -914,6 +914,40 @@ fn loads(py: Python<'_>, text: &str, name: &str) -> PyResult<Arm> {
     Ok(Arm::new(Arc::new(m), Some(text.to_string()), name.to_string()))
 }
 
+/// A model file's text as a TOML document (nested dicts, lists, floats, ints, strings,
+/// bools; a date or time as its TOML text), parsed by the model loader's own parser (TOML
+/// 1.1): the one reader of model files, for the package's layers that read their tables.
+#[pyfunction]
+fn parse_toml(py: Python<'_>, text: &str, name: &str) -> PyResult<PyObject> {
+    let doc = hydroarm::io::parse_document(text, name).map_err(to_py)?;
+    toml_to_py(py, &toml::Value::Table(doc))
+}
+
+fn toml_to_py(py: Python<'_>, v: &toml::Value) -> PyResult<PyObject> {
+    use pyo3::IntoPyObjectExt;
+    Ok(match v {
+        toml::Value::String(s) => s.into_py_any(py)?,
+        toml::Value::Integer(i) => i.into_py_any(py)?,
+        toml::Value::Float(f) => f.into_py_any(py)?,
+        toml::Value::Boolean(b) => b.into_py_any(py)?,
+        toml::Value::Datetime(d) => d.to_string().into_py_any(py)?,
+        toml::Value::Array(a) => {
+            let list = pyo3::types::PyList::empty(py);
+            for x in a {
+                list.append(toml_to_py(py, x)?)?;
+            }
+            list.into_any().unbind()
+        }
+        toml::Value::Table(t) => {
+            let d = PyDict::new(py);
+            for (k, x) in t {
+                d.set_item(k, toml_to_py(py, x)?)?;
+            }
+            d.into_any().unbind()
+        }
+    })
+}
+
 /// The number of states a batch runs per SIMD instruction on this CPU: `HYDROARM_LANES`, or
 /// the fastest width measured at the first call.
 #[pyfunction]
@@ -949,6 +983,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("INERTIAL_PARAMETER_NAMES", hydroarm::algo::PARAMETER_NAMES.to_vec())?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(loads, m)?)?;
+    m.add_function(wrap_pyfunction!(parse_toml, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_models, m)?)?;
     m.add_function(wrap_pyfunction!(lane_width, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_source, m)?)?;

@@ -16,7 +16,6 @@ from ._model import add_model_arguments, load_model
 
 import math
 import sys
-import tomllib
 
 import numpy as np
 
@@ -141,7 +140,9 @@ def _vehicle(arm, g: float, rho: float, links: np.ndarray, payload: dict | None)
 
 def report(arm) -> str:
     """The text of ``hydroarm info`` for ``arm``."""
-    source = tomllib.loads(arm.source) if arm.source else {}
+    from hydroarm._toml import document
+
+    source = document(arm)
     g = float(np.linalg.norm(arm.gravity_vector))
     rho = arm.fluid.density if arm.fluid is not None else 0.0
     convention = source.get("model", {}).get("convention", "mdh")

@@ -14,7 +14,6 @@ needs (which fields can be kept as symbols).
 from __future__ import annotations
 
 import re
-import tomllib
 from dataclasses import dataclass, field, replace
 
 import math
@@ -467,7 +466,9 @@ def exact_arm(arm, keep=None) -> ExactArm:
     text = arm.source
     if text is None:
         raise ValueError("this arm has no model-file text (arm.source is None)")
-    doc = tomllib.loads(text, parse_float=sp.Rational)
+    from .._toml import loads
+
+    doc = loads(text, arm.file, parse_float=sp.Rational)
     num = _Numbers(keep)
     notes: list[str] = []
     num.notes = notes

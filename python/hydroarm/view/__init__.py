@@ -27,7 +27,6 @@ import html
 import json
 import math
 import re
-import tomllib
 from importlib import resources
 
 import numpy as np
@@ -68,10 +67,9 @@ def _lumped_axes(lump: dict, volume: float) -> list[float]:
 
 
 def _payload_frame(arm) -> str:
-    try:
-        source = tomllib.loads(arm.source) if arm.source else {}
-    except tomllib.TOMLDecodeError:
-        source = {}
+    from .._toml import document
+
+    source = document(arm)
     frame = source.get("payload", {}).get("frame", "tool")
     return frame if frame in arm.frame_names else "tool"
 

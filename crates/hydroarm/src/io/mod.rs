@@ -96,6 +96,15 @@ pub fn load_builtin(name: &str) -> Result<Model> {
     load(name)
 }
 
+/// Parse model-file text as a TOML document, by the parser [`load_str`] uses (TOML 1.1),
+/// without the schema: what the other layers (the Python package's exporters, the symbolic
+/// layer, the command line) read a model file's tables from, so that a file reads the same
+/// everywhere. Errors as [`load_str`]'s.
+pub fn parse_document(text: &str, file: &str) -> Result<toml::Table> {
+    let file = &locate::one_line(file);
+    toml::from_str(text).map_err(|e| locate::toml_error(text, file, &e))
+}
+
 /// Parse and validate model-file text; `file` names it in errors and warnings.
 ///
 /// Every error is one line, `FILE:LINE: FIELD: FAULT` (the line where the file has the field
