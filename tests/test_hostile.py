@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import hydroarm as ha
+from hydroarm import simulation as sim
 from hydroarm._files import safe_component
 from hydroarm.symbolic.export import _text
 from hydroarm.urdf._convert import toml_value
@@ -302,3 +303,17 @@ def test_a_forked_child_computes_batches_without_hanging(tmp_path):
     )
     out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
     assert out.stdout.strip() == "child 0", out.stdout + out.stderr
+
+
+def test_a_waypoint_reference_starts_and_stops_without_an_acceleration_step():
+    # the reproducer: the clamped spline's acceleration went 0.72 -> 0 rad/s² at the last sample
+    arm = ha.load("alpha5")
+    n = arm.dof
+    wp = sim.Waypoints(t=[0.0, 0.4, 1.0, 1.5], q=[[0.0] * n, [0.3] * n, [-0.2] * n, [0.1] * n])
+    run = ha.simulate(arm, reference=wp, duration=1.5, dt=0.001, record_terms=False)
+    for k in (0, -1):
+        np.testing.assert_allclose(run.qd_ref[k], 0.0, atol=1e-12)
+        np.testing.assert_allclose(run.qdd_ref[k], 0.0, atol=1e-12)
+    # next to the ends the acceleration is small (it ramps from zero), not a step
+    peak = np.abs(run.qdd_ref).max()
+    assert np.abs(run.qdd_ref[1]).max() < 0.02 * peak and np.abs(run.qdd_ref[-2]).max() < 0.02 * peak

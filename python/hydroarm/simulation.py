@@ -87,7 +87,8 @@ class Quintic:
 @dataclasses.dataclass
 class Waypoints:
     """Joint positions ``q`` (K, n) at times ``t`` (K,), strictly increasing, through a
-    clamped cubic spline (C², at rest at the first and last waypoint, held outside)."""
+    cubic spline (C², zero velocity and acceleration at the first and last waypoint, held
+    outside)."""
 
     t: Sequence[float]
     q: Sequence[Sequence[float]]

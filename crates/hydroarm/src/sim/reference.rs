@@ -13,54 +13,97 @@ pub struct Sine {
     pub phase: f64,
 }
 
-/// A clamped cubic spline through waypoints of one joint: `C²`, zero velocity at both ends,
-/// held at the first and last value outside the waypoints' times.
+/// A cubic spline through waypoints of one joint that starts and ends at rest: `C²`, zero
+/// velocity **and** zero acceleration at both ends, held at the first and last value outside
+/// the waypoints' times, so that the reference — and the torque that tracks it — has no step
+/// where the motion starts or stops.
+///
+/// A cubic spline through `n` points has two free conditions; rest at both ends asks four.
+/// The other two come from two extra knots whose positions are free (Biagiotti and
+/// Melchiorri, *Trajectory Planning for Automatic Machines and Robots*, 2008, §4.4.4): at the
+/// middle of the first and of the last interval (at a third and two thirds of the one
+/// interval of two waypoints). Their positions follow from the end conditions, and the
+/// moments `M_k` from a tridiagonal system.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Spline {
-    /// Waypoint times, s, strictly increasing.
+    /// Knot times, s, strictly increasing: the waypoints' and the two extra knots.
     pub t: Vec<f64>,
-    /// Waypoint positions.
+    /// Positions at the knots (the waypoints', and the extra knots' as solved for).
     pub y: Vec<f64>,
-    /// Second derivatives at the waypoints (the spline's moments `M_k`).
+    /// Second derivatives at the knots (the spline's moments `M_k`; zero at both ends).
     pub m: Vec<f64>,
 }
 
 impl Spline {
-    /// The clamped spline (end slopes zero) through `(t_k, y_k)`; `t` strictly increasing,
-    /// at least two points (checked by the caller).
-    pub fn clamped(t: &[f64], y: &[f64]) -> Spline {
+    /// The spline through `(t_k, y_k)` at rest at both ends (velocity and acceleration zero);
+    /// `t` strictly increasing, at least two points (checked by the caller).
+    #[allow(clippy::needless_range_loop)]
+    pub fn rest_to_rest(t: &[f64], y: &[f64]) -> Spline {
         let n = t.len();
-        let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-        let slope: Vec<f64> = (0..n - 1).map(|k| (y[k + 1] - y[k]) / h[k]).collect();
-        // tridiagonal system for the moments M_k (end slopes s_0 = s_n = 0):
-        //   2 h_0 M_0 + h_0 M_1 = 6 (slope_0 - 0)
-        //   h_{k-1} M_{k-1} + 2 (h_{k-1} + h_k) M_k + h_k M_{k+1} = 6 (slope_k - slope_{k-1})
-        //   h_{n-2} M_{n-2} + 2 h_{n-2} M_{n-1} = 6 (0 - slope_{n-2})
-        let (mut lower, mut diag, mut upper, mut rhs) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        diag[0] = 2.0 * h[0];
-        upper[0] = h[0];
-        rhs[0] = 6.0 * slope[0];
-        for k in 1..n - 1 {
-            lower[k] = h[k - 1];
-            diag[k] = 2.0 * (h[k - 1] + h[k]);
-            upper[k] = h[k];
-            rhs[k] = 6.0 * (slope[k] - slope[k - 1]);
+        // the knots: the waypoints with an extra one in the first and in the last interval
+        let (a, b) = if n == 2 {
+            (t[0] + (t[1] - t[0]) / 3.0, t[1] - (t[1] - t[0]) / 3.0)
+        } else {
+            (0.5 * (t[0] + t[1]), 0.5 * (t[n - 2] + t[n - 1]))
+        };
+        let mut tk = Vec::with_capacity(n + 2);
+        let mut yk = Vec::with_capacity(n + 2);
+        tk.extend([t[0], a]);
+        yk.extend([y[0], 0.0]);
+        tk.extend_from_slice(&t[1..n - 1]);
+        yk.extend_from_slice(&y[1..n - 1]);
+        tk.extend([b, t[n - 1]]);
+        yk.extend([0.0, y[n - 1]]);
+        let k = n + 2;
+        let h: Vec<f64> = tk.windows(2).map(|w| w[1] - w[0]).collect();
+        // M_0 = M_{K-1} = 0 (acceleration), and the end slopes zero give the extra positions:
+        //   ẏ(t_0) = (Y_1 - Y_0)/h_0 - h_0 (2 M_0 + M_1)/6 = 0        ⇒  Y_1 = Y_0 + (h_0²/6) M_1
+        //   ẏ(t_K) = (Y_K - Y_{K-1})/h + h (M_{K-1} + 2 M_K)/6 = 0    ⇒  Y_{K-1} = Y_K + (h²/6) M_{K-1}
+        // (indices K-1, K here are k-2, k-1 below)
+        let (alpha, beta) = (h[0] * h[0] / 6.0, h[k - 2] * h[k - 2] / 6.0);
+        // the moment equation at each inner knot j = 1..k-2:
+        //   h_{j-1} M_{j-1} + 2 (h_{j-1} + h_j) M_j + h_j M_{j+1}
+        //     = 6 (Y_{j+1}/h_j - Y_j (1/h_j + 1/h_{j-1}) + Y_{j-1}/h_{j-1})
+        // with Y_1 and Y_{k-2} replaced as above (their M terms moved to the left)
+        let m_in = k - 2;
+        let (mut lower, mut diag, mut upper, mut rhs) = (vec![0.0; m_in], vec![0.0; m_in], vec![0.0; m_in], vec![0.0; m_in]);
+        for j in 1..=k - 2 {
+            let r = j - 1;
+            lower[r] = h[j - 1];
+            diag[r] = 2.0 * (h[j - 1] + h[j]);
+            upper[r] = h[j];
+            // the coefficients of Y_{j-1}, Y_j, Y_{j+1} on the right
+            let coef = [(j - 1, 6.0 / h[j - 1]), (j, -6.0 * (1.0 / h[j] + 1.0 / h[j - 1])), (j + 1, 6.0 / h[j])];
+            for (i, c) in coef {
+                if i == 1 {
+                    // c Y_1 = c Y_0 + c α M_1
+                    rhs[r] += c * yk[0];
+                    add_at(&mut lower, &mut diag, &mut upper, r, 0, -c * alpha);
+                } else if i == k - 2 {
+                    rhs[r] += c * yk[k - 1];
+                    add_at(&mut lower, &mut diag, &mut upper, r, k - 3, -c * beta);
+                } else {
+                    rhs[r] += c * yk[i];
+                }
+            }
         }
-        lower[n - 1] = h[n - 2];
-        diag[n - 1] = 2.0 * h[n - 2];
-        rhs[n - 1] = -6.0 * slope[n - 2];
-        // Thomas algorithm (the matrix is strictly diagonally dominant)
-        for k in 1..n {
-            let w = lower[k] / diag[k - 1];
-            diag[k] -= w * upper[k - 1];
-            rhs[k] -= w * rhs[k - 1];
+        // (M_0 and M_{k-1} are zero: the first lower and last upper coefficients drop out)
+        lower[0] = 0.0;
+        upper[m_in - 1] = 0.0;
+        // Thomas algorithm
+        for r in 1..m_in {
+            let w = lower[r] / diag[r - 1];
+            diag[r] -= w * upper[r - 1];
+            rhs[r] -= w * rhs[r - 1];
         }
-        let mut m = vec![0.0; n];
-        m[n - 1] = rhs[n - 1] / diag[n - 1];
-        for k in (0..n - 1).rev() {
-            m[k] = (rhs[k] - upper[k] * m[k + 1]) / diag[k];
+        let mut m = vec![0.0; k];
+        m[k - 2] = rhs[m_in - 1] / diag[m_in - 1];
+        for r in (0..m_in - 1).rev() {
+            m[r + 1] = (rhs[r] - upper[r] * m[r + 2]) / diag[r];
         }
-        Spline { t: t.to_vec(), y: y.to_vec(), m }
+        yk[1] = yk[0] + alpha * m[1];
+        yk[k - 2] = yk[k - 1] + beta * m[k - 2];
+        Spline { t: tk, y: yk, m }
     }
 
     /// `(y, ẏ, ÿ)` at time `t`.
@@ -83,6 +126,17 @@ impl Spline {
         let yd = -mk * a * a / (2.0 * h) + mk1 * b * b / (2.0 * h) - ck + ck1;
         let ydd = (mk * a + mk1 * b) / h;
         (y, yd, ydd)
+    }
+}
+
+/// Add `c` to row `r`'s coefficient of inner unknown `col` (`M_{col+1}`) of a tridiagonal
+/// system held as its three diagonals (`col` is `r - 1`, `r` or `r + 1`).
+fn add_at(lower: &mut [f64], diag: &mut [f64], upper: &mut [f64], r: usize, col: usize, c: f64) {
+    match col as isize - r as isize {
+        -1 => lower[r] += c,
+        0 => diag[r] += c,
+        1 => upper[r] += c,
+        _ => unreachable!("an end position enters only its neighbours' equations"),
     }
 }
 
@@ -109,7 +163,7 @@ pub enum Reference {
         /// How long it lasts, s (positive).
         move_time: f64,
     },
-    /// Waypoints through a clamped cubic spline per joint.
+    /// Waypoints through a cubic spline per joint, at rest at both ends ([`Spline`]).
     Waypoints(Vec<Spline>),
 }
 
@@ -145,7 +199,7 @@ impl Reference {
                 return Err(Error::value("reference.q", format!("row {k}, joint {i} is not finite")));
             }
         }
-        let splines = (0..dof).map(|i| Spline::clamped(t, &q.iter().map(|r| r[i]).collect::<Vec<_>>())).collect();
+        let splines = (0..dof).map(|i| Spline::rest_to_rest(t, &q.iter().map(|r| r[i]).collect::<Vec<_>>())).collect();
         Ok(Reference::Waypoints(splines))
     }
 

@@ -293,6 +293,39 @@ fn references_have_consistent_derivatives() {
 }
 
 #[test]
+fn waypoint_splines_start_and_stop_at_rest_without_an_acceleration_step() {
+    // #14: the clamped spline's acceleration jumped at both ends (0.72 → 0 rad/s² on a
+    // 4-joint arm): now velocity and acceleration are zero at the first and last waypoint,
+    // and the spline passes through every waypoint with continuous acceleration
+    let cases: [(&[f64], &[f64]); 4] = [
+        (&[0.0, 2.0], &[0.3, -0.4]),
+        (&[0.0, 0.5, 1.2, 2.0], &[0.0, 0.4, -0.3, 0.1]),
+        (&[0.0, 0.1, 3.0, 3.05, 4.0], &[1.0, 1.2, -2.0, -2.1, 0.5]),
+        (&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0], &[0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0]),
+    ];
+    for (t, y) in cases {
+        let s = Spline::rest_to_rest(t, y);
+        for (tk, yk) in t.iter().zip(y) {
+            assert!((s.eval(*tk).0 - yk).abs() < 1e-12, "{t:?}: through ({tk}, {yk})");
+        }
+        let n = t.len();
+        for end in [t[0], t[n - 1]] {
+            let (_, v, a) = s.eval(end);
+            assert!(v.abs() < 1e-12 && a.abs() < 1e-12, "{t:?} at {end}: v {v}, a {a}");
+            // and just inside: no step (the acceleration goes to zero continuously)
+            let inside = if end == t[0] { end + 1e-7 } else { end - 1e-7 };
+            let peak = s.m.iter().fold(0.0f64, |p, m| p.max(m.abs()));
+            assert!(s.eval(inside).2.abs() < 1e-5 * peak, "{t:?}: acceleration step at {end}");
+        }
+        // C²: the acceleration is continuous at every knot
+        for tk in &s.t[1..s.t.len() - 1] {
+            let (a0, a1) = (s.eval(tk - 1e-9).2, s.eval(tk + 1e-9).2);
+            assert!((a0 - a1).abs() < 1e-5 * (1.0 + a0.abs()), "{t:?}: acceleration jumps at {tk}");
+        }
+    }
+}
+
+#[test]
 fn a_diverging_run_names_the_time_and_the_joint() {
     let arm = lin2010();
     // stiff gains at a 20 ms step: explicit integration blows up
