@@ -289,7 +289,7 @@ fn single_link(rho: f64, cd: f64, ca: f64, d: f64, l: f64, current: Vec3) -> Mod
 
 #[test]
 fn single_cylinder_about_its_end_matches_the_strip_integrals() {
-    // SPEC §5: τ_drag = ½ ρ Cd D ω|ω| L⁴/4, added inertia (π/4) ρ Ca D² L³/3
+    // the seed paper (docs/seed-paper.md): τ_drag = ½ ρ Cd D ω|ω| L⁴/4, added inertia (π/4) ρ Ca D² L³/3
     let (rho, cd, ca, d, l) = (1025.0, 1.2, 1.0, 0.09, 0.24);
     let arm = single_link(rho, cd, ca, d, l, Vec3::zeros());
     let dry = arm.with_fluid(None);
@@ -440,7 +440,7 @@ fn heavy_added_mass_simulates_stably_at_one_millisecond() {
 
 #[test]
 fn seed_arm_reproduces_the_consistent_printed_terms() {
-    // SPEC §4, dry and without the payload (the paper's D has no payload inertia):
+    // the seed paper's D (docs/seed-paper.md), dry and without the payload (the paper's D has no payload inertia):
     // D12 = 0.0319 cos t2, D13 = -0.0004 cos t2, D22 = 0.08328, D33 = 0.0004, and the
     // cos 2t2 part of D11 is -0.0413. The printed constant and sin t2 parts of D11 are not
     // consistent with the parameters (docs/paper-reproduction.md).

@@ -134,7 +134,7 @@ class Dynamics:
         return self.T.replace(lambda e: isinstance(e, StripMoment), lambda e: e.as_integral())
 
 
-def derive(arm, keep=None) -> Dynamics:
+def derive(arm, keep=None, *, progress=None) -> Dynamics:
     """The closed-form dynamics of ``arm`` (a :class:`hydroarm.Arm`).
 
     The model is read exactly from ``arm.source`` (decimals become rationals, ``alpha_deg``
@@ -147,6 +147,17 @@ def derive(arm, keep=None) -> Dynamics:
     exactly that number (``link[2].a``, ``a1`` of a modified D-H table, places joint 2 and
     does not move link 1's cylinders or centre of mass). Angles and cylinder ends cannot be kept (they enter through sines and square
     roots). Raises ``ValueError`` for a path that is not a number of this model.
+
+    ``progress``: ``None`` (quiet, the default) or a callable ``progress(stage, done, total)``,
+    called as the derivation goes, once the model has been read and checked. ``stage`` is, in
+    this order: ``"kinematics"`` (the outward pass: each body's velocity, acceleration and
+    force; ``total`` bodies), ``"joint terms"`` (the inward pass: each joint's torque;
+    ``total`` joints), ``"simplification"`` (each joint's torque split into its rows of
+    ``D``, ``H`` and ``G`` and written as SymPy sums over multiple angles, grouped by the
+    rates; ``total`` joints), and, for a wet arm only, ``"drag"`` (``T``; ``total`` bodies).
+    Each stage is reported with ``done = 0`` when it starts, then ``done = 1 .. total``. The
+    call costs nothing measurable; an exception it raises (``KeyboardInterrupt``) stops the
+    derivation there. The exporters take the same callable, with the stage ``"export"``.
     """
     if getattr(arm, "floating", False):
         raise ValueError(
@@ -165,11 +176,15 @@ def derive(arm, keep=None) -> Dynamics:
             cyl_consts += list(c.start) + list(c.d) + [1 / c.length2]
     alg = Algebra(ex, q, qd, qdd, constants_of(ex, bodies) + cyl_consts)
     convert_bodies(alg, bodies)
-    rec = rnea(ex, alg, bodies)
+    report = progress if progress is not None else _quiet
+    rec = rnea(ex, alg, bodies, report)
 
-    # split tau = D qdd + H + gamma G by the powers of qdd_j and gamma
+    # split tau = D qdd + H + gamma G by the powers of qdd_j and gamma, joint by joint
+    group = tuple(alg.qd_gen)
     d_t = [[None] * n for _ in range(n)]
     h_t, g_t = [], []
+    d_rows, h_rows, g_rows = [], [], []
+    report("simplification", 0, n)
     for i in range(n):
         by_gamma = rec.tau[i].split_gen(alg.gamma_gen)
         g_t.append(by_gamma.get(1, alg.const(0)))
@@ -179,12 +194,15 @@ def derive(arm, keep=None) -> Dynamics:
             d_t[i][j] = parts.get(1, alg.const(0))
             rest = parts.get(0, alg.const(0))
         h_t.append(rest)
+        d_rows.append([alg.to_expr(d_t[i][j]) for j in range(n)])
+        h_rows.append([alg.to_expr(h_t[i], group)])
+        g_rows.append([alg.to_expr(g_t[i])])
+        report("simplification", i + 1, n)
 
-    group = tuple(alg.qd_gen)
-    D = sp.Matrix(n, n, lambda i, j: alg.to_expr(d_t[i][j]))
-    H = sp.Matrix(n, 1, lambda i, _: alg.to_expr(h_t[i], group))
-    G = sp.Matrix(n, 1, lambda i, _: alg.to_expr(g_t[i]))
-    T, defs = _drag(ex, alg, rec, group)
+    D = sp.Matrix(n, n, lambda i, j: d_rows[i][j])
+    H = sp.Matrix(n, 1, lambda i, _: h_rows[i][0])
+    G = sp.Matrix(n, 1, lambda i, _: g_rows[i][0])
+    T, defs = _drag(ex, alg, rec, group, report)
     return Dynamics(
         name=ex.name,
         q=q,
@@ -203,7 +221,11 @@ def derive(arm, keep=None) -> Dynamics:
     )
 
 
-def _drag(ex, alg: Algebra, rec, group):
+def _quiet(stage: str, done: int, total: int) -> None:
+    """The default ``progress``: says nothing."""
+
+
+def _drag(ex, alg: Algebra, rec, group, report=_quiet):
     """``T`` over per-cylinder symbols (``hydro/drag.rs``, with ``u = s / L``):
 
     ``u0 = v_r + w x x0``, ``A = u0 - (u0.d) d / L^2``, ``B = w x d``; with ``P_j = v_j + w_j
@@ -216,6 +238,7 @@ def _drag(ex, alg: Algebra, rec, group):
     if ex.density is None:
         return sp.Matrix(T), defs
     rho = ex.density
+    report("drag", 0, len(ex.bodies))
     for i, body in enumerate(ex.bodies):
         v = rec.v[i]
         cur = rec.current[i][3:]
@@ -262,4 +285,5 @@ def _drag(ex, alg: Algebra, rec, group):
                 T[j] += kl * (j0 * ap + j1 * (bp + aq) + j2 * bq)
                 if has_cf:
                     T[j] += kax * sp.Abs(wsym) * wsym * alg.to_expr(dot(d, p_j))
+        report("drag", i + 1, len(ex.bodies))
     return sp.Matrix(T), defs

@@ -286,8 +286,14 @@ def compose(a, b):
     return r, vec_add(pa, matvec(ra, pb))
 
 
-def rnea(arm: ExactArm, alg: Algebra, bodies) -> Recursion:
-    """``tau = D qdd + H + gamma G`` (no drag) for every joint, over Trig."""
+def _quiet(stage: str, done: int, total: int) -> None:
+    """No progress report."""
+
+
+def rnea(arm: ExactArm, alg: Algebra, bodies, progress=_quiet) -> Recursion:
+    """``tau = D qdd + H + gamma G`` (no drag) for every joint, over Trig. ``progress(stage,
+    done, total)`` hears ``"kinematics"`` after each body of the outward pass and ``"joint
+    terms"`` after each joint of the inward pass (``done = 0`` as each pass starts)."""
     n = len(arm.joints)
     zero = alg.const(0)
     # the base: at rest (v, a = 0), gravity and the current in its frame
@@ -295,6 +301,7 @@ def rnea(arm: ExactArm, alg: Algebra, bodies) -> Recursion:
     base = ([zero] * 6, [zero] * 6, g0, [zero] * 3 + alg.vec(arm.current))
     wet = arm.density is not None
     xs, fs, vs, acs, gs, cs, ss = [], [], [], [], [], [], []
+    progress("kinematics", 0, n)
     for i, joint in enumerate(arm.joints):
         par = arm.parents[i]
         v, a, g, c = base if par < 0 else (vs[par], acs[par], gs[par], cs[par])
@@ -328,13 +335,16 @@ def rnea(arm: ExactArm, alg: Algebra, bodies) -> Recursion:
         gs.append(g)
         cs.append(c)
         ss.append(s)
+        progress("kinematics", i + 1, n)
     tau = [zero] * n
+    progress("joint terms", 0, n)
     for i in range(n - 1, -1, -1):
         # tau_i = S_i . f_i ;  f_parent(i) += X_i^T f_i
         tau[i] = sum((ss[i][k] * fs[i][k] for k in range(6)), zero)
         par = arm.parents[i]
         if par >= 0:
             fs[par] = vec_add(fs[par], force_to_parent(xs[i][0], xs[i][1], fs[i]))
+        progress("joint terms", n - i, n)
     return Recursion(alg, tau, vs, cs)
 
 

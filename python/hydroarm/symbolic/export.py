@@ -9,6 +9,10 @@ five functions, SI units, joints in the model's order (``arm.joint_names``, each
 Common subexpressions are shared (``sympy.cse``); the strip integrals of the drag are
 evaluated by the engine's method (closed form near the branch points, Gauss–Legendre far from
 them; :mod:`hydroarm.symbolic._drag`), ported to each language.
+
+Each exporter takes ``progress=None`` (quiet) or a callable ``progress("export", done, total)``,
+as :func:`hydroarm.symbolic.derive` does: ``done = 0`` when it starts, then after each part
+(the numbers rounded, then each function or block of equations) up to ``total``.
 """
 
 from __future__ import annotations
@@ -26,6 +30,10 @@ from . import _drag
 from ._drag import StripMoment
 
 __all__ = ["to_latex", "to_python", "to_c", "to_octave", "display"]
+
+
+def _quiet(stage: str, done: int, total: int) -> None:
+    """The default ``progress``: says nothing."""
 
 
 def _ident(name: str) -> str:
@@ -93,12 +101,13 @@ def _latex_names(dyn) -> dict:
     return names
 
 
-def to_latex(dyn, digits: int = 4, standalone: bool = False) -> str:
+def to_latex(dyn, digits: int = 4, standalone: bool = False, *, progress=None) -> str:
     """The closed form as LaTeX (``align*`` environments, numbers rounded to ``digits``
     significant digits): ``D'`` (upper triangle; it is symmetric), ``H``, ``G``, ``T``, and
     for a wet arm the normal relative velocities ``A``, ``B`` of each cylinder and the strip
     integrals ``\\mathcal{J}_k(a, b, c) = \\int_0^1 u^k \\sqrt{a + 2bu + cu^2}\\,du``.
-    ``standalone``: a complete document."""
+    ``standalone``: a complete document. ``progress``: see the module's docstring."""
+    report = progress if progress is not None else _quiet
     names = _latex_names(dyn)
 
     def tex(e):
@@ -115,11 +124,17 @@ def to_latex(dyn, digits: int = 4, standalone: bool = False) -> str:
     for note in dyn.notes:
         lines.append(f"% note: {_text(note, 'latex')}")
     lines.append(r"\begin{align*}")
+    total = 3 + (2 if dyn.wet and dyn.drag_defs else 1 if dyn.wet else 0)
+    report("export", 0, total)
     rows = [f"D'_{{{i + 1}{j + 1}}} &= {tex(dyn.D[i, j])}" for i in range(n) for j in range(i, n)]
+    report("export", 1, total)
     rows += [f"H_{{{i + 1}}} &= {tex(dyn.H[i])}" for i in range(n)]
+    report("export", 2, total)
     rows += [f"G_{{{i + 1}}} &= {tex(dyn.G[i])}" for i in range(n)]
+    report("export", 3, total)
     if dyn.wet:
         rows += [f"T_{{{i + 1}}} &= {tex(dyn.T_compact[i])}" for i in range(n)]
+        report("export", 4, total)
     lines.append(" \\\\\n".join(rows))
     lines.append(r"\end{align*}")
     if dyn.wet and dyn.drag_defs:
@@ -131,6 +146,7 @@ def to_latex(dyn, digits: int = 4, standalone: bool = False) -> str:
         lines.append(r"\begin{align*}")
         lines.append(" \\\\\n".join(f"{names.get(s, sp.latex(s))} &= {tex(e)}" for s, e in dyn.drag_defs.items()))
         lines.append(r"\end{align*}")
+        report("export", total, total)
         lines.append(r"\[ \mathcal{J}_k(a, b, c) = \int_0^1 u^k \sqrt{a + 2 b u + c u^2}\, du \]")
     body = "\n".join(lines) + "\n"
     if standalone:
@@ -171,12 +187,17 @@ class _PyPrinter(NumPyPrinter):
         return f"_strip_moment({int(k)}, {self._print(a)}, {self._print(b)}, {self._print(c)}, {self._print(d)})"
 
 
-def to_python(dyn) -> str:
+def to_python(dyn, *, progress=None) -> str:
     """A Python module over numpy. Each function takes ``(n,)`` arrays or stacks ``(..., n)``
-    and returns ``(..., n)`` (``mass_matrix``: ``(..., n, n)``)."""
+    and returns ``(..., n)`` (``mass_matrix``: ``(..., n, n)``). ``progress``: see the
+    module's docstring."""
+    report = progress if progress is not None else _quiet
     pr = _PyPrinter({"fully_qualified_modules": True})
     n = dyn.n
+    report("export", 0, 5)
     blocks = _blocks(dyn)
+    report("export", 1, 5)
+    done = [1]
 
     def unpack(args):
         out = []
@@ -199,6 +220,8 @@ def to_python(dyn) -> str:
             code.append(f"    return out.reshape(out.shape[:-1] + {shape})")
         else:
             code.append("    return out")
+        done[0] += 1
+        report("export", done[0], 5)
         return "\n".join(code)
 
     qa = [("q", dyn.q)]
@@ -247,15 +270,20 @@ class _CPrinter(C99CodePrinter):
         return f"ha_strip_moment({int(k)}, {self._print(a)}, {self._print(b)}, {self._print(c)}, {self._print(d)})"
 
 
-def to_c(dyn, prefix: str | None = None) -> str:
+def to_c(dyn, prefix: str | None = None, *, progress=None) -> str:
     """C99 source: ``void PREFIX_mass_matrix(const double q[n], double D[n*n])`` (row-major),
     ``PREFIX_bias(q, qd, H)``, ``PREFIX_gravity(q, G)``, ``PREFIX_drag(q, qd, T)``,
     ``PREFIX_inverse_dynamics(q, qd, qdd, tau)``. No allocation (locals only); needs
-    ``<math.h>`` and ``<complex.h>`` (link with ``-lm``)."""
+    ``<math.h>`` and ``<complex.h>`` (link with ``-lm``). ``progress``: see the module's
+    docstring."""
+    report = progress if progress is not None else _quiet
     prefix = _ident(prefix or dyn.name)
     pr = _CPrinter()
     n = dyn.n
+    report("export", 0, 5)
     blocks = _blocks(dyn)
+    report("export", 1, 5)
+    done = [1]
 
     def function(name, args, out, block, doc, pre=()):
         reps, exprs = _cse(block, "x")
@@ -276,6 +304,8 @@ def to_c(dyn, prefix: str | None = None) -> str:
         for k, e in enumerate(exprs):
             code.append(f"    {out}[{k}] = {pr.doprint(e)};")
         code.append("}")
+        done[0] += 1
+        report("export", done[0], 5)
         return "\n".join(code)
 
     qa = [("q", dyn.q)]
@@ -365,15 +395,20 @@ _OCTAVE_HELPER = textwrap.dedent(
 )
 
 
-def to_octave(dyn, name: str | None = None) -> str:
+def to_octave(dyn, name: str | None = None, *, progress=None) -> str:
     """An Octave/MATLAB function file ``NAME.m``:
-    ``[tau, D, H, G, T] = NAME(q, qd, qdd)`` with column or row vectors of length n."""
+    ``[tau, D, H, G, T] = NAME(q, qd, qdd)`` with column or row vectors of length n.
+    ``progress``: see the module's docstring."""
+    report = progress if progress is not None else _quiet
     name = _ident(name or f"{dyn.name}_dynamics")
     pr = _OctPrinter({"inline": True})
     n = dyn.n
+    report("export", 0, 3)
     blocks = _blocks(dyn)
+    report("export", 1, 3)
     allx = blocks["D"] + blocks["H"] + blocks["G"] + blocks["T"]
     reps, exprs = _cse(allx, "x")
+    report("export", 2, 3)
     lines = [
         f"function [tau, D, H, G, T] = {name}(q, qd, qdd)",
         f"  %% Closed-form dynamics of {_text(dyn.name, 'octave')} ({'wet' if dyn.wet else 'dry'}), generated by `hydroarm derive`.",
@@ -397,6 +432,7 @@ def to_octave(dyn, name: str | None = None) -> str:
             k += 1
     lines.append("  tau = D * qdd(:) + H + G + T;")
     lines.append("end")
+    report("export", 3, 3)
     helper = _OCTAVE_HELPER % {
         "x": " ".join(repr(float(x)) for x in _drag.GL_X),
         "w": " ".join(repr(float(w)) for w in _drag.GL_W),

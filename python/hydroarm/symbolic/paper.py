@@ -1,4 +1,4 @@
-"""The seed paper's printed closed form (SPEC.md §4), term by term, against the derivation.
+"""The seed paper's printed closed form (docs/seed-paper.md), term by term, against the derivation.
 
 Run ``python -m hydroarm.symbolic.paper`` to print the Markdown table of
 ``docs/paper-reproduction.md`` (``--out FILE`` writes it atomically).
@@ -39,7 +39,7 @@ from ._model import exact_arm
 t1, t2, t3 = sp.symbols("t1 t2 t3", real=True)
 qd1, qd2, qd3 = sp.symbols("qd1 qd2 qd3", real=True)
 
-#: SPEC.md §4, as printed (t_i = q_i), one string per printed additive term.
+#: the seed paper's closed form (docs/seed-paper.md), as printed (t_i = q_i), one string per printed additive term.
 PRINTED = {
     "G1": ["7.105*sin(t2+t3)", "7.105*sin(t2-t3)", "-3.5525*cos(2*t2-t3)", "-6.2475*cos(2*t2+t3)", "2.695*sin(2*t2)", "9.8*cos(t3)"],
     "G2": ["19.6*sin(t3)*sin(t2)", "2.843943*sin(t2)"],

@@ -540,7 +540,7 @@ mod tests {
 
     #[test]
     fn single_link_turning_about_its_end() {
-        // SPEC §5: τ = ½ ρ Cd D ω|ω| L⁴/4 about the pivot, opposing the motion.
+        // the seed paper (docs/seed-paper.md): τ = ½ ρ Cd D ω|ω| L⁴/4 about the pivot, opposing the motion.
         let (rho, cd, d, l) = (1025.0, 1.2, 0.09, 0.24);
         let cyl = Cylinder::new(Vec3::zeros(), Vec3::new(l, 0.0, 0.0), d, DragCoefficient::Fixed(cd), 1.0, 0.0);
         for w in [-2.0, -0.3, 0.7, 3.1] {

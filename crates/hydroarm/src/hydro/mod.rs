@@ -134,7 +134,7 @@ mod tests {
 
     #[test]
     fn added_inertia_of_a_cylinder_turning_about_its_end() {
-        // SPEC §5: added inertia (π/4) ρ Ca D² L³/3 about an axis through one end.
+        // the seed paper (docs/seed-paper.md): added inertia (π/4) ρ Ca D² L³/3 about an axis through one end.
         let (rho, d, l, ca) = (1025.0, 0.09, 0.24, 1.0);
         let c = Cylinder::new(Vec3::zeros(), Vec3::new(l, 0.0, 0.0), d, DragCoefficient::Fixed(1.2), ca, 0.0);
         let m = cylinder_added_mass(&c, rho);
