@@ -84,8 +84,10 @@ FAULTS = [
      "expected 3 values", ("amplitude = [0.8, 0.5]", 1)),
     ("simulation-unknown-kind", edit('kind = "sine"', 'kind = "square"'), "simulation.reference.kind",
      'unknown value "square" (expected "sine", "sines", "quintic", "waypoints")', ('kind = "square"', 1)),
-    ("overflow", edit("mass = 2.74\ncom = [0.24, 0.0, 0.0]", "mass = 1e308\ncom = [1e300, 0.0, 0.0]"), "link[1]",
-     "too large", ("[[link]]", 1)),
+    ("overflow", edit("mass = 2.74\ncom = [0.24, 0.0, 0.0]", "mass = 1e308\ncom = [1e300, 0.0, 0.0]"), "link[1].mass",
+     "1e308 kg is beyond 1e9 kg", ("mass = 1e308", 1)),
+    ("huge-length", edit("a = 0.24", "a = 1e300"), "link[2].a", "1e300 m is beyond 1e4 m", ("a = 1e300", 1)),
+    ("huge-gravity", edit("gravity = 9.8", "gravity = 1e308"), "model.gravity", "m/s² is beyond", ("gravity = 1e308", 1)),
 ]
 
 

@@ -113,7 +113,8 @@ pub fn load_str(text: &str, file: &str) -> Result<Model> {
     let file = &locate::one_line(file);
     let schema: FileSchema = toml::from_str(text).map_err(|e| locate::toml_error(text, file, &e))?;
     let mut warnings = vec![];
-    let mut model = build(&schema, &mut warnings).map_err(|e| {
+    let doc: toml::Table = toml::from_str(text).map_err(|e| locate::toml_error(text, file, &e))?;
+    let mut model = check_magnitudes(&doc, "").and_then(|()| build(&schema, &mut warnings)).map_err(|e| {
         // whatever part of the build refused the file, the error is the file's
         let (field, message) = match e {
             Error::Model { field, message, .. } => (field, message),
@@ -141,6 +142,72 @@ pub fn load_str(text: &str, file: &str) -> Result<Model> {
         })
         .collect();
     Ok(model)
+}
+
+/// The largest magnitude each physical value of a model file may have, by key, with its unit:
+/// beyond these the dynamics' products overflow or lose all precision (a mass of 1e308 kg
+/// times g, a length of 1e300 m squared), so a value past them is a slip, not an arm.
+const MAGNITUDES: [(&str, f64, &str); 18] = [
+    ("a", 1e4, "m"),
+    ("d", 1e4, "m"),
+    ("origin", 1e4, "m"),
+    ("xyz", 1e4, "m"),
+    ("com", 1e4, "m"),
+    ("cob", 1e4, "m"),
+    ("from", 1e4, "m"),
+    ("to", 1e4, "m"),
+    ("at", 1e4, "m"),
+    ("diameter", 1e3, "m"),
+    ("mass", 1e9, "kg"),
+    ("inertia", 1e12, "kg m²"),
+    ("volume", 1e6, "m³"),
+    ("gravity", 1e4, "m/s²"),
+    ("density", 1e5, "kg/m³"),
+    ("current", 1e3, "m/s"),
+    ("added_mass", 1e12, "kg, kg m, kg m²"),
+    ("linear_damping", 1e12, "N s/m, N m s/rad"),
+];
+
+/// Refuse a physical value beyond its [`MAGNITUDES`] bound, naming the field as the other
+/// errors do (`link[2].mass`, `link[1].cylinders[1].diameter`).
+fn check_magnitudes(table: &toml::Table, prefix: &str) -> Result<()> {
+    for (key, value) in table {
+        let field = if prefix.is_empty() { key.clone() } else { format!("{prefix}.{key}") };
+        match value {
+            toml::Value::Table(t) => check_magnitudes(t, &field)?,
+            toml::Value::Array(items) if items.iter().all(|v| v.is_table()) && !items.is_empty() => {
+                for (k, v) in items.iter().enumerate() {
+                    if let toml::Value::Table(t) = v {
+                        check_magnitudes(t, &format!("{field}[{}]", k + 1))?;
+                    }
+                }
+            }
+            _ => {
+                let key = if key == "quadratic_damping" { "linear_damping" } else { key.as_str() };
+                if let Some((_, max, unit)) = MAGNITUDES.iter().find(|(k, _, _)| *k == key) {
+                    if let Some(x) = largest(value) {
+                        if x.is_finite() && x.abs() > *max {
+                            return err(field, format!("{x:e} {unit} is beyond {max:e} {unit}, the largest this model takes (its products would overflow): check the units"));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The number of largest magnitude in a number or a (nested) array of numbers.
+fn largest(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Float(x) => Some(*x),
+        toml::Value::Integer(i) => Some(*i as f64),
+        toml::Value::Array(a) => a.iter().filter_map(largest).fold(None, |m: Option<f64>, x| match m {
+            Some(y) if y.abs() >= x.abs() => Some(y),
+            _ => Some(x),
+        }),
+        _ => None,
+    }
 }
 
 /// A suspicious but usable value, found while building.

@@ -209,8 +209,9 @@ fn duplicate_keys_and_names() {
 fn overflowing_values_are_refused() {
     let t = edited("mass = 2.74\ncom = [0.24, 0.0, 0.0]", "mass = 1e308\ncom = [1e300, 0.0, 0.0]");
     let (_, field, m) = fault(&t);
-    assert_eq!(field, "link[1]");
-    assert!(m.contains("too large"), "{m}");
+    // (refused by its magnitude before anything is built: the first such value, named)
+    assert_eq!(field, "link[1].mass");
+    assert!(m.contains("is beyond"), "{m}");
 }
 
 #[test]
@@ -662,4 +663,18 @@ fn only_a_regular_file_of_bounded_size_is_read() {
     let e = read_source(bad.to_str().unwrap()).unwrap_err().to_string();
     assert!(e.contains("not UTF-8") && e.contains("bad.toml"), "{e}");
     std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn values_beyond_a_plausible_magnitude_are_refused_by_name() {
+    // #14: these loaded and gave NaN torques, or an error that blamed the controller's kp
+    let mass = LIN2010.lines().find(|l| l.trim_start().starts_with("mass =")).unwrap();
+    expect(&edited(mass, "mass = 1e308"), "mass = 1e308", "link[1].mass", "1e308 kg is beyond 1e9 kg");
+    let g = LIN2010.lines().find(|l| l.trim_start().starts_with("gravity")).unwrap();
+    expect(&edited(g, "gravity = 1e308"), "gravity = 1e308", "model.gravity", "m/s²");
+    let a = LIN2010.lines().find(|l| l.trim_start().starts_with("a = ") && !l.contains("a = 0.0")).unwrap();
+    let (line, field, message) = fault(&edited(a, "a = 1e300"));
+    assert!(field.ends_with(".a") && message.contains("1e300 m") && line.is_some(), "{field}: {message}");
+    // the bounds are far from any arm: a 10 km reach, a million-tonne body still load
+    assert!(load_str(&edited(mass, "mass = 1e6"), "arm.toml").is_ok());
 }
