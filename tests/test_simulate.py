@@ -11,6 +11,7 @@ import pytest
 
 import hydroarm as ha
 from hydroarm import simulation as sim
+from cliutil import run_cli
 from hydroarm.cli import main
 
 
@@ -19,13 +20,6 @@ def arm():
     return ha.load("lin2010")
 
 
-def run_cli(capsys, *args):
-    try:
-        rc = main(list(args))
-    except SystemExit as e:
-        rc = e.code
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def energy(arm, q, qd):

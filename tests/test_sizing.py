@@ -20,7 +20,7 @@ pd = pytest.importorskip("pandas")
 import hydroarm as ha  # noqa: E402
 from hydroarm import sizing  # noqa: E402
 from hydroarm import sweeps as sw  # noqa: E402
-from hydroarm.cli import main  # noqa: E402
+from cliutil import run_cli  # noqa: E402
 
 SPEC = """\
 [sweep]
@@ -199,13 +199,6 @@ def test_motor_table_reads_rpm_comments_and_extra_columns(tmp_path):
         sizing.read_motors(path)
 
 
-def run_cli(capsys, *args):
-    try:
-        rc = main(list(args))
-    except SystemExit as e:
-        rc = e.code
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def test_the_command_answers_per_joint_and_exits_0_or_2(sweeps, tmp_path, capsys):

@@ -23,7 +23,7 @@ pd = pytest.importorskip("pandas")
 import hydroarm as ha  # noqa: E402
 from hydroarm import simulation as sim  # noqa: E402
 from hydroarm import sweeps as sw  # noqa: E402
-from hydroarm.cli import main  # noqa: E402
+from cliutil import run_cli  # noqa: E402
 
 # 2 currents x 2 drag coefficients x 3 Latin-hypercube draws of payload and amplitude = 12
 # runs of 0.2 s, in 3 chunks of 4
@@ -434,13 +434,6 @@ values = [4.0, 2000.0, 6.0]
             np.testing.assert_allclose(df[f"{name}.{joint}"][[0, 2]], want[name][:, j], rtol=1e-12, atol=1e-15)
 
 
-def run_cli(capsys, *args):
-    try:
-        rc = main(list(args))
-    except SystemExit as e:
-        rc = e.code
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def test_the_command_exits_0_or_2_and_leaves_no_partial_output(reference, cluster, tmp_path, capsys):

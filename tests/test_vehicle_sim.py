@@ -11,7 +11,7 @@ import pytest
 
 import hydroarm as ha
 from hydroarm import simulation as sim
-from hydroarm.cli import main
+from cliutil import run_cli
 
 
 @pytest.fixture(scope="module")
@@ -24,13 +24,6 @@ def runs(rov):
     return {mode: ha.simulate(rov, duration=2.0, vehicle=mode) for mode in ("held", "station_keeping", "feedforward")}
 
 
-def run_cli(capsys, *args):
-    try:
-        rc = main(list(args))
-    except SystemExit as e:
-        rc = e.code
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def test_every_mode_records_the_vehicle(rov, runs):

@@ -17,6 +17,19 @@ def safe_component(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip(".") or "model"
 
 
+def read_text(path: str | os.PathLike, error: type[Exception], hint: str = "") -> str:
+    """A user's text file (a CSV, a spec) as UTF-8, a byte-order mark dropped; a file that
+    cannot be read or is not UTF-8 raises ``error`` with one line naming it (``hint`` is
+    added to the encoding's message, e.g. how to save the file)."""
+    path = Path(path)
+    try:
+        return path.read_bytes().decode("utf-8-sig")
+    except OSError as e:
+        raise error(f"{path}: cannot read ({e.strerror or e})") from None
+    except UnicodeDecodeError as e:
+        raise error(f"{path}: not UTF-8 text (byte {e.start}){hint}") from None
+
+
 def check_destination(path: str | os.PathLike, flag: str = "--out") -> None:
     """Refuse, before anything is computed or written, a destination file that cannot be
     written: a folder, something that is not a regular file, an unwritable file, or a path

@@ -73,13 +73,10 @@ class Log:
         joint, the motor's constant times the gear ratio and efficiency); ``qd.<joint>`` and
         ``qdd.<joint>`` are used where all are there. Other columns are ignored, so a
         ``hydroarm simulate`` CSV is a log."""
+        from ._files import read_text
+
         path = Path(path)
-        try:
-            text = path.read_text(encoding="utf-8-sig")
-        except OSError as e:
-            raise IdentificationError(f"{path}: cannot read the log: {e.strerror or e}") from None
-        except UnicodeDecodeError:
-            raise IdentificationError(f"{path}: the log is not UTF-8 text") from None
+        text = read_text(path, IdentificationError)
         rows = list(csv.reader(text.splitlines()))
         if not rows or not any(c.strip() for c in rows[0]):
             raise IdentificationError(f"{path}: the log is empty (expected a header row: t, q.<joint>, tau.<joint>)")

@@ -100,13 +100,10 @@ class Motor:
 def read_motors(path: str | os.PathLike) -> list[Motor]:
     """Read a motors CSV (header row, then one row per motor and gear; extra columns are
     ignored). Raises :class:`MotorTableError` naming the file, the line and the column."""
+    from ._files import read_text
+
     path = Path(path)
-    try:
-        text = path.read_bytes().decode("utf-8-sig")
-    except OSError as e:
-        raise MotorTableError(f"{path}: cannot read ({e.strerror})") from None
-    except UnicodeDecodeError as e:
-        raise MotorTableError(f"{path}: not UTF-8 text (byte {e.start}); save the CSV as UTF-8") from None
+    text = read_text(path, MotorTableError, "; save the CSV as UTF-8")
     lines = [(n, r) for n, r in enumerate(csv.reader(text.splitlines()), start=1) if r and any(c.strip() for c in r)
              and not r[0].lstrip().startswith("#")]
     if not lines:

@@ -251,13 +251,10 @@ def load_spec(spec: str | os.PathLike | dict | Spec) -> Spec:
         return _resolve(spec, "<spec>", None, Path.cwd())
     if not isinstance(spec, (str, os.PathLike)):
         raise TypeError(f"sweep: the spec is a path to a TOML file or a dict, not {type(spec).__name__}")
+    from ._files import read_text
+
     path = Path(spec)
-    try:
-        text = path.read_bytes().decode("utf-8-sig")
-    except OSError as e:
-        raise SpecError(f"{path}: cannot read ({e.strerror})") from None
-    except UnicodeDecodeError as e:
-        raise SpecError(f"{path}: not UTF-8 text (byte {e.start})") from None
+    text = read_text(path, SpecError)
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
