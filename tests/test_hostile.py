@@ -317,3 +317,28 @@ def test_a_waypoint_reference_starts_and_stops_without_an_acceleration_step():
     # next to the ends the acceleration is small (it ramps from zero), not a step
     peak = np.abs(run.qdd_ref).max()
     assert np.abs(run.qdd_ref[1]).max() < 0.02 * peak and np.abs(run.qdd_ref[-2]).max() < 0.02 * peak
+
+
+def test_an_exported_urdf_and_its_sidecar_are_written_as_one_set(tmp_path, monkeypatch):
+    # a failure while the second file is written leaves both old files and no temporary file
+    from hydroarm import _files
+    from hydroarm.cli import main
+
+    out = tmp_path / "alpha5.urdf"
+    assert main(["export", "alpha5", "-o", str(out)]) == 0
+    side = sorted(p for p in tmp_path.iterdir() if p != out)
+    assert len(side) == 1  # the hydro sidecar
+    before = {p: p.read_bytes() for p in (out, side[0])}
+    real = os.fsync
+    calls = []
+
+    def failing(fd):
+        calls.append(fd)
+        if len(calls) == 2:
+            raise OSError(28, "No space left on device")
+        return real(fd)
+
+    monkeypatch.setattr(_files.os, "fsync", failing)
+    assert main(["export", "alpha5", "-o", str(out)]) == 2
+    assert {p: p.read_bytes() for p in (out, side[0])} == before
+    assert sorted(tmp_path.iterdir()) == sorted(before)

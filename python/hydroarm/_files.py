@@ -77,6 +77,34 @@ def atomic_write(path: str | os.PathLike, mode: str = "w", **kwargs):
         raise
 
 
+def atomic_write_set(files: dict[Path, str], encoding: str = "utf-8") -> None:
+    """Write several text files as one set (a URDF and its hydro sidecar): every file into a
+    temporary file beside its destination, each flushed to disk, and only then all renamed
+    onto their destinations; a failure or a signal before the renames leaves every
+    destination as it was and no temporary file behind."""
+    temps: list[tuple[str, Path]] = []
+    umask = os.umask(0)
+    os.umask(umask)
+    try:
+        for path, text in files.items():
+            path = Path(path)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+            temps.append((tmp, path))
+            os.chmod(tmp, 0o666 & ~umask)
+            with os.fdopen(fd, "w", encoding=encoding) as f:
+                f.write(text)
+                f.flush()
+                os.fsync(f.fileno())
+        for tmp, path in temps:
+            os.replace(tmp, path)
+    except BaseException:
+        for tmp, _ in temps:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
+        raise
+
+
 def atomic_savefig(fig, path: str | os.PathLike, **kwargs) -> None:
     """``fig.savefig`` through :func:`atomic_write`; the format follows the suffix."""
     path = Path(path)

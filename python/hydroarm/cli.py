@@ -79,6 +79,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("hydroarm: interrupted", file=sys.stderr)
         return 130
+    except OSError as e:
+        # a file that could not be read or written (a full disk, a folder gone): one line; the
+        # outputs are written all or nothing, so nothing half-written is left
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"hydroarm: error: {where}{e.strerror or e}", file=sys.stderr)
+        return 2
     except BaseException as e:
         # a panic in the engine (pyo3's PanicException) is a bug, never the user's input
         if type(e).__name__ != "PanicException":

@@ -29,7 +29,7 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     from hydroarm import export
-    from hydroarm._files import atomic_write, check_destination
+    from hydroarm._files import atomic_write_set, check_destination
     from hydroarm.cli import UsageError
 
     if args.format is None:
@@ -62,11 +62,8 @@ def run(args) -> int:
     elif side is not None and side.exists():
         print(f"hydroarm: warning: {side} is beside {out}: a URDF reader (ha.load) takes it as the hydro sidecar "
               f"of this URDF, which needs none; remove it", file=sys.stderr)
-    if sidecar is not None:
-        with atomic_write(side, encoding="utf-8") as f:
-            f.write(sidecar)
-    with atomic_write(out, encoding="utf-8") as f:
-        f.write(text)
+    # the URDF and its sidecar as one set: both new, or both as they were
+    atomic_write_set({out: text, **({side: sidecar} if sidecar is not None else {})})
     written = f"{out} and its hydro sidecar {side}" if sidecar is not None else str(out)
     print(f"wrote {written}", file=sys.stderr)
     return 0
