@@ -342,3 +342,29 @@ def test_an_exported_urdf_and_its_sidecar_are_written_as_one_set(tmp_path, monke
     assert main(["export", "alpha5", "-o", str(out)]) == 2
     assert {p: p.read_bytes() for p in (out, side[0])} == before
     assert sorted(tmp_path.iterdir()) == sorted(before)
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_a_signal_during_simulate_leaves_the_old_output_set_whole(tmp_path, sig):
+    # #14: SIGINT at 6 s left four files replaced and the rest old; SIGTERM left a 5 MB
+    # temporary file. Sent at several points of a long run, the folder keeps the old set,
+    # whole, and nothing else is left beside it
+    import signal
+    import time
+
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "hydroarm.cli", "simulate", "lin2010", "--out", str(out)]
+    r = subprocess.run(cmd + ["--duration", "0.2"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    old = {p.name: p.read_bytes() for p in out.iterdir()}
+    for delay in (0.3, 2.5, 4.0):
+        p = subprocess.Popen(cmd + ["--duration", "2000"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        time.sleep(delay)
+        p.send_signal(getattr(signal, sig))
+        _, err = p.communicate(timeout=120)
+        assert p.returncode != 0
+        if delay > 2:
+            # well inside the run: stopped as Ctrl-C stops it
+            assert p.returncode == 130 and err.decode().strip().splitlines()[-1] == "hydroarm: interrupted", err.decode()
+        assert {q.name: q.read_bytes() for q in out.iterdir()} == old, f"{sig} at {delay} s"
+        assert sorted(q.name for q in tmp_path.iterdir()) == ["run"], f"{sig} at {delay} s left {sorted(tmp_path.iterdir())}"

@@ -9,8 +9,11 @@ bad options) print one line to stderr and exit with status 2, never a traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import signal
 import sys
+import threading
 import warnings
 
 COMMANDS = {
@@ -53,6 +56,26 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
     print(f"hydroarm: warning: {message}", file=sys.stderr)
 
 
+@contextlib.contextmanager
+def terminate_as_interrupt():
+    """For the duration of the block, SIGTERM raises ``KeyboardInterrupt`` as Ctrl-C does, so
+    that a terminated command unwinds the same way (its staged or temporary files removed, no
+    output left half-written, exit status 130); the previous handler is restored afterwards.
+    Only the main thread can handle signals: elsewhere the block runs unchanged."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
+
+
 def main(argv: list[str] | None = None) -> int:
     from . import ModelError, SimulationError
 
@@ -63,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hydroarm: the '{args.command}' command is not available in this build", file=sys.stderr)
         return 2
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), terminate_as_interrupt():
             warnings.simplefilter("default")
             warnings.showwarning = _show_warning
             return int(module.run(args) or 0)

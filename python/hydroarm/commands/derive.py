@@ -15,10 +15,7 @@ stops it at once: ``hydroarm: interrupted``, exit status 130 for both, and no ou
 
 from __future__ import annotations
 
-import contextlib
-import signal
 import sys
-import threading
 import time
 
 from ._model import add_model_arguments, load_model
@@ -88,32 +85,8 @@ def _isatty(stream) -> bool:
         return False
 
 
-@contextlib.contextmanager
-def terminate_as_interrupt():
-    """For the duration of the block, SIGTERM raises ``KeyboardInterrupt`` as Ctrl-C does, so
-    that a terminated run unwinds the same way (temporary files removed, no output written, exit
-    status 130); the previous handler is restored afterwards. Only the main thread can handle
-    signals: elsewhere the block runs unchanged."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def interrupt(signum, frame):
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGTERM, interrupt)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
-
-
 def run(args) -> int:
-    with terminate_as_interrupt():
-        return _run(args)
-
-
-def _run(args) -> int:
+    # (SIGTERM stops it as Ctrl-C does: hydroarm.cli.terminate_as_interrupt, for every command)
     from hydroarm import symbolic
     from hydroarm._files import atomic_write, check_destination
     from hydroarm.cli import UsageError
