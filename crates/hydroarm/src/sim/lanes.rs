@@ -128,6 +128,66 @@ impl Lanes {
     }
 }
 
+/// Every lane's reference as sums of sines with as many terms per joint: each term's
+/// amplitude, `ω = 2π f` and phase, and each joint's offset, as lane vectors.
+struct LaneSines<T: Real> {
+    offset: Vec<T>,
+    /// Per joint, its terms `(A, ω, φ)`.
+    terms: Vec<Vec<(T, T, T)>>,
+}
+
+impl<T: Real> LaneSines<T> {
+    fn of<'s>(lane: &impl Fn(usize) -> &'s Simulation, n: usize) -> Option<Self> {
+        let sines = |k: usize| match &lane(k).reference {
+            super::Reference::Sines { offset, terms } => Some((offset, terms)),
+            _ => None,
+        };
+        let (_, first) = sines(0)?;
+        for k in 0..T::LANES {
+            let (_, terms) = sines(k)?;
+            if terms.len() != n || (0..n).any(|i| terms[i].len() != first[i].len()) {
+                return None;
+            }
+        }
+        let at = |k: usize| sines(k).expect("checked above");
+        let offset = (0..n).map(|i| T::from_fn(|k| at(k).0[i])).collect();
+        let terms = (0..n)
+            .map(|i| {
+                (0..first[i].len())
+                    .map(|j| {
+                        let term = |k: usize| at(k).1[i][j];
+                        (
+                            T::from_fn(|k| term(k).amplitude),
+                            T::from_fn(|k| std::f64::consts::TAU * term(k).frequency),
+                            T::from_fn(|k| term(k).phase),
+                        )
+                    })
+                    .collect()
+            })
+            .collect();
+        Some(LaneSines { offset, terms })
+    }
+
+    /// `q = c + Σ A sin(ω t + φ)`, `q̇ = Σ A ω cos(ω t + φ)`, `q̈ = -Σ A ω² sin(ω t + φ)`
+    /// (in the order of [`super::Reference::eval`]'s sums).
+    #[inline(always)]
+    fn eval(&self, t: f64, q: &mut [T], qd: &mut [T], qdd: &mut [T]) {
+        let t = T::splat(t);
+        for (i, terms) in self.terms.iter().enumerate() {
+            let (mut p, mut v, mut a) = (self.offset[i], T::zero(), T::zero());
+            for &(amp, w, phase) in terms {
+                let (sn, cs) = (w * t + phase).sin_cos();
+                p += amp * sn;
+                v += amp * w * cs;
+                a -= amp * w * w * sn;
+            }
+            q[i] = p;
+            qd[i] = v;
+            qdd[i] = a;
+        }
+    }
+}
+
 /// The plant's `ẏ = f(y)` in lanes under the held command `u`: `τ_net = u - τ_f(q̇)`,
 /// `q̈ = ABA(q, q̇, τ_net)` with the rotor inertias on the diagonal.
 struct LanePlant<'a, T: Real> {
@@ -202,11 +262,17 @@ fn group<T: Real>(model: &Model, sims: &[&Simulation], kernels: Kernels<T>) -> O
     let mut integral = vec![[0.0f64; 8]; n];
     // the references, lane by lane
     let (mut r0, mut r1, mut r2) = (Lanes::new(n, w), Lanes::new(n, w), Lanes::new(n, w));
+    // sines in every lane (the seed's kind, an excitation's): evaluated across the lanes
+    let sines = LaneSines::<T>::of(&lane, n);
     let mut eval_ref = |t: f64, out: [&mut [T]; 3]| {
+        let [q, qd, qdd] = out;
+        if let Some(s) = &sines {
+            s.eval(t, q, qd, qdd);
+            return;
+        }
         for k in 0..w {
             lane(k).reference.eval(t, r0.row(k), r1.row(k), r2.row(k));
         }
-        let [q, qd, qdd] = out;
         r0.transpose(q);
         r1.transpose(qd);
         r2.transpose(qdd);
