@@ -128,13 +128,14 @@ class Log:
         return cls(t=a[:, index["t"]], q=q, tau=tau, qd=block("qd", False), qdd=block("qdd", False), source=str(path))
 
     @classmethod
-    def of(cls, log, joint_names: Sequence[str]) -> Log:
+    def of(cls, log, joint_names: Sequence[str], torque_constants=None) -> Log:
         """A :class:`Log` from a log, a :class:`~hydroarm.SimulationResult`, a dict with
-        ``t, q, tau`` (and ``qd``, ``qdd``) or a CSV path."""
+        ``t, q, tau`` (and ``qd``, ``qdd``) or a CSV path (``torque_constants`` for a CSV of
+        currents)."""
         if isinstance(log, Log):
             return log
         if isinstance(log, (str, os.PathLike)):
-            return cls.from_csv(log, joint_names)
+            return cls.from_csv(log, joint_names, torque_constants=torque_constants)
         get = log.get if isinstance(log, dict) else lambda k, d=None: getattr(log, k, d)
         try:
             t, q, tau = get("t"), get("q"), get("tau")
@@ -646,8 +647,7 @@ def identify(arm, log, parameters: Sequence[str] = ("inertial",), *, physical: b
     n = arm.dof
     model = LinearModel(arm, parameters)
     model.fill_drive_priors()
-    log = Log.of(log, arm.joint_names) if not isinstance(log, (str, os.PathLike)) else Log.from_csv(
-        log, arm.joint_names, torque_constants=torque_constants)
+    log = Log.of(log, arm.joint_names, torque_constants)
     log.check(n)
     if derivatives not in ("auto", "log", "filter"):
         raise IdentificationError(f"identify: derivatives must be 'auto', 'log' or 'filter', not {derivatives!r}")
