@@ -1,9 +1,12 @@
 //! Controllers and actuators: what turns the measured state and the reference into the
 //! torque each joint's drive delivers.
 
-use crate::algo::rnea::rnea_unchecked;
+use std::borrow::Cow;
+
+use super::kernels::Kernels;
 use crate::algo::{Data, Terms};
 use crate::model::Model;
+use crate::simd::Real;
 
 /// Which model a controller uses for its model-based terms.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -87,43 +90,76 @@ impl Actuator {
         self.gear_ratio * self.gear_ratio * self.rotor_inertia
     }
 
-    /// Friction torque opposing the motion, `b q̇ + τ_c tanh(q̇ / v_c)`, N m.
+    /// Friction torque opposing the motion, `b q̇ + τ_c tanh(q̇ / v_c)`, N m (lane by lane).
     #[inline]
-    pub fn friction(&self, qd: f64) -> f64 {
+    pub fn friction<T: Real>(&self, qd: T) -> T {
         if self.coulomb == 0.0 {
-            return self.viscous * qd;
+            return qd.scale(self.viscous);
         }
-        self.viscous * qd + self.coulomb * (qd / self.coulomb_velocity).tanh()
+        T::from_fn(|k| {
+            let v = qd.lane(k);
+            self.viscous * v + self.coulomb * (v / self.coulomb_velocity).tanh()
+        })
     }
 
     /// The torque the drive delivers for a demand `tau` at joint speed `qd`: clipped to the
-    /// torque limit, and cut to zero where it would push the joint beyond its speed limit.
+    /// torque limit, and cut to zero where it would push the joint beyond its speed limit
+    /// (lane by lane).
     #[inline]
-    pub fn limit(&self, tau: f64, qd: f64) -> f64 {
-        let tau = tau.clamp(-self.torque_limit, self.torque_limit);
-        if qd.abs() >= self.speed_limit && tau * qd > 0.0 {
-            0.0
-        } else {
-            tau
-        }
+    pub fn limit<T: Real>(&self, tau: T, qd: T) -> T {
+        T::from_fn(|k| {
+            let (tau, qd) = (tau.lane(k).clamp(-self.torque_limit, self.torque_limit), qd.lane(k));
+            if qd.abs() >= self.speed_limit && tau * qd > 0.0 {
+                0.0
+            } else {
+                tau
+            }
+        })
     }
 }
 
-/// The controller's memory and workspaces during one run.
-pub(crate) struct ControllerState<'m> {
-    pub controller: &'m Controller,
+/// The controller's memory and workspaces during one run, or during a run per lane (each
+/// lane its own gains and integral; the law and its model shared).
+pub(crate) struct ControllerState<'m, T: Real = f64> {
+    law: Law,
     /// The model of the model terms (`None` for `ModelChoice::None`).
-    pub model: Option<&'m Model>,
-    pub data: Data,
+    model: Option<Cow<'m, Model>>,
+    kernels: Kernels<T>,
+    data: Data<T>,
+    kp: Vec<T>,
+    kd: Vec<T>,
+    ki: Vec<T>,
     /// `∫ e dt` per joint (PID).
-    pub integral: Vec<f64>,
-    pub acc: Vec<f64>,
-    pub zero: Vec<f64>,
+    integral: Vec<T>,
+    acc: Vec<T>,
+    zero: Vec<T>,
 }
 
-impl<'m> ControllerState<'m> {
-    pub fn new(controller: &'m Controller, model: Option<&'m Model>, n: usize, data: Data) -> Self {
-        ControllerState { controller, model, data, integral: vec![0.0; n], acc: vec![0.0; n], zero: vec![0.0; n] }
+impl<'m, T: Real> ControllerState<'m, T> {
+    /// The state of `controller(k)` in lane `k` (the same law and model in every lane),
+    /// whose model terms use `plant` as its [`ModelChoice`] says (the plant itself, or the
+    /// plant dry); `data` is a workspace for the RNEA of `kernels`.
+    pub fn new<'c>(controller: impl Fn(usize) -> &'c Controller, plant: &'m Model, data: Data<T>, kernels: Kernels<T>) -> Self {
+        let first = controller(0);
+        let n = plant.dof();
+        let model = match first.model {
+            ModelChoice::None => None,
+            ModelChoice::Wet => Some(Cow::Borrowed(plant)),
+            ModelChoice::Dry => Some(Cow::Owned(plant.with_fluid(None))),
+        };
+        let gain = |f: fn(&Controller) -> &[f64]| -> Vec<T> { (0..n).map(|i| T::from_fn(|k| f(controller(k))[i])).collect() };
+        ControllerState {
+            law: first.law,
+            model,
+            kernels,
+            data,
+            kp: gain(|c| &c.kp),
+            kd: gain(|c| &c.kd),
+            ki: gain(|c| &c.ki),
+            integral: vec![T::zero(); n],
+            acc: vec![T::zero(); n],
+            zero: vec![T::zero(); n],
+        }
     }
 
     /// The demanded joint torques at a tick, before the drives' limits.
@@ -132,33 +168,33 @@ impl<'m> ControllerState<'m> {
     /// period later, where the held command acts on average (this cancels the zero-order
     /// hold's half-period lag; the reference is known ahead). `actuators` are the drives
     /// the model terms also compensate (rotor inertia, friction) when a model is used.
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub fn command(
         &mut self,
-        q: &[f64],
-        qd: &[f64],
-        reference: (&[f64], &[f64], &[f64]),
-        feedforward: (&[f64], &[f64], &[f64]),
+        q: &[T],
+        qd: &[T],
+        reference: (&[T], &[T], &[T]),
+        feedforward: (&[T], &[T], &[T]),
         actuators: &[Actuator],
         period: f64,
-        tau: &mut [f64],
+        tau: &mut [T],
     ) {
-        let c = self.controller;
         let n = q.len();
         let (qr, qdr, qddr) = reference;
-        match c.law {
+        match self.law {
             Law::PdFeedforward => {
                 // τ = ID(q_r, q̇_r, q̈_r) + A q̈_r + τ_f(q̇_r) + Kp (q_r - q) + Kd (q̇_r - q̇)
                 let (qf, qdf, qddf) = feedforward;
                 self.model_torque(qf, qdf, qddf, actuators, Terms::ALL, tau);
                 for i in 0..n {
-                    tau[i] += c.kp[i] * (qr[i] - q[i]) + c.kd[i] * (qdr[i] - qd[i]);
+                    tau[i] += self.kp[i] * (qr[i] - q[i]) + self.kd[i] * (qdr[i] - qd[i]);
                 }
             }
             Law::ComputedTorque => {
                 // a = q̈_r + Kp e + Kd ė ;  τ = ID(q, q̇, a) + A a + τ_f(q̇)
                 for i in 0..n {
-                    self.acc[i] = qddr[i] + c.kp[i] * (qr[i] - q[i]) + c.kd[i] * (qdr[i] - qd[i]);
+                    self.acc[i] = qddr[i] + self.kp[i] * (qr[i] - q[i]) + self.kd[i] * (qdr[i] - qd[i]);
                 }
                 let acc = std::mem::take(&mut self.acc);
                 self.model_torque(q, qd, &acc, actuators, Terms::ALL, tau);
@@ -171,16 +207,15 @@ impl<'m> ControllerState<'m> {
                 self.zero = z;
                 for i in 0..n {
                     let e = qr[i] - q[i];
-                    tau[i] += c.kp[i] * e + c.ki[i] * self.integral[i] + c.kd[i] * (qdr[i] - qd[i]);
+                    tau[i] += self.kp[i] * e + self.ki[i] * self.integral[i] + self.kd[i] * (qdr[i] - qd[i]);
                 }
                 // ∫e advances by e·period after the command (forward Euler), but not while
                 // the drive saturates (anti-windup by conditional integration)
                 for i in 0..n {
                     let e = qr[i] - q[i];
-                    let saturated = tau[i].abs() >= actuators[i].torque_limit && tau[i] * e > 0.0;
-                    if !saturated {
-                        self.integral[i] += e * period;
-                    }
+                    let at_limit = tau[i].abs().ge(T::splat(actuators[i].torque_limit));
+                    let saturated = T::and(at_limit, T::not((tau[i] * e).le(T::zero())));
+                    self.integral[i] = T::select(saturated, self.integral[i], self.integral[i] + e.scale(period));
                 }
             }
         }
@@ -188,15 +223,16 @@ impl<'m> ControllerState<'m> {
 
     /// The chosen model's torques (of `terms`) at a state, plus the drives' rotor inertia
     /// and friction when `actuators` is not empty; zero without a model.
-    fn model_torque(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], actuators: &[Actuator], terms: Terms, tau: &mut [f64]) {
-        let Some(model) = self.model else {
-            tau.fill(0.0);
+    #[inline(always)]
+    fn model_torque(&mut self, q: &[T], qd: &[T], qdd: &[T], actuators: &[Actuator], terms: Terms, tau: &mut [T]) {
+        let Some(model) = self.model.as_deref() else {
+            tau.fill(T::zero());
             return;
         };
-        rnea_unchecked(model, &mut self.data, q, qd, qdd, None, terms);
-        tau.copy_from_slice(self.data.tau.as_slice());
+        self.kernels.rnea(model, &mut self.data, q, qd, qdd, terms);
+        tau.copy_from_slice(&self.data.tau[..tau.len()]);
         for (i, a) in actuators.iter().enumerate() {
-            tau[i] += a.armature() * qdd[i] + a.friction(qd[i]);
+            tau[i] += qdd[i].scale(a.armature()) + a.friction(qd[i]);
         }
     }
 }

@@ -3,44 +3,47 @@
 // the loops index stages and components as the tableau's sums are written
 #![allow(clippy::needless_range_loop)]
 
-/// A time-invariant right-hand side `ẏ = f(y)`.
-pub(crate) trait Rhs {
+use crate::simd::Real;
+
+/// A time-invariant right-hand side `ẏ = f(y)`, of one state or of a state per lane.
+pub(crate) trait Rhs<T: Real = f64> {
     /// Write `f(y)` into `dy`.
-    fn eval(&mut self, y: &[f64], dy: &mut [f64]);
+    fn eval(&mut self, y: &[T], dy: &mut [T]);
 }
 
 /// Workspace of the classical fourth-order Runge–Kutta step.
-pub(crate) struct Rk4 {
-    k: [Vec<f64>; 4],
-    tmp: Vec<f64>,
+pub(crate) struct Rk4<T: Real = f64> {
+    k: [Vec<T>; 4],
+    tmp: Vec<T>,
 }
 
-impl Rk4 {
+impl<T: Real> Rk4<T> {
     pub fn new(m: usize) -> Self {
-        Rk4 { k: std::array::from_fn(|_| vec![0.0; m]), tmp: vec![0.0; m] }
+        Rk4 { k: std::array::from_fn(|_| vec![T::zero(); m]), tmp: vec![T::zero(); m] }
     }
 
     /// One step of size `h`, in place, given `f0 = f(y)` (the caller has it from recording
     /// the sample): `y += h/6 (k1 + 2 k2 + 2 k3 + k4)`, `k1 = f0`, `k2 = f(y + h/2 k1)`,
     /// `k3 = f(y + h/2 k2)`, `k4 = f(y + h k3)`.
-    pub fn step(&mut self, f: &mut impl Rhs, y: &mut [f64], f0: &[f64], h: f64) {
+    #[inline(always)]
+    pub fn step(&mut self, f: &mut impl Rhs<T>, y: &mut [T], f0: &[T], h: f64) {
         let [k1, k2, k3, k4] = &mut self.k;
         let tmp = &mut self.tmp;
         k1.copy_from_slice(f0);
         for j in 0..y.len() {
-            tmp[j] = y[j] + 0.5 * h * k1[j];
+            tmp[j] = y[j] + k1[j].scale(0.5 * h);
         }
         f.eval(tmp, k2);
         for j in 0..y.len() {
-            tmp[j] = y[j] + 0.5 * h * k2[j];
+            tmp[j] = y[j] + k2[j].scale(0.5 * h);
         }
         f.eval(tmp, k3);
         for j in 0..y.len() {
-            tmp[j] = y[j] + h * k3[j];
+            tmp[j] = y[j] + k3[j].scale(h);
         }
         f.eval(tmp, k4);
         for j in 0..y.len() {
-            y[j] += h / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
+            y[j] += (k1[j] + (k2[j] + k3[j]).scale(2.0) + k4[j]).scale(h / 6.0);
         }
     }
 }

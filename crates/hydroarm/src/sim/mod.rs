@@ -29,6 +29,7 @@
 mod batch;
 mod control;
 mod integrate;
+mod kernels;
 mod lanes;
 mod reference;
 mod vehicle;
@@ -38,13 +39,14 @@ pub use reference::{Reference, Sine, Spline};
 pub use batch::{simulate_many, summarise_many, RunSummary, SUMMARY_NAMES};
 pub use vehicle::{Allocation, VehicleControl, VehicleMode, VehicleTrajectory};
 
-use crate::algo::aba::aba_unchecked;
 use crate::algo::terms::torque_terms_after_aba;
 use crate::algo::TERM_NAMES;
 use crate::error::{Error, Result};
 use crate::algo::Data;
 use crate::model::Model;
+use crate::simd::Real;
 use control::ControllerState;
+use kernels::Kernels;
 use integrate::{Dopri5, Rhs, Rk4};
 
 /// Names of the torque breakdown along a run: the arm's parts ([`TERM_NAMES`]), then the
@@ -347,30 +349,49 @@ impl Trajectory {
     }
 }
 
-/// The plant `ẏ = f(y)`, `y = [q; q̇]`, under a held drive torque `u`.
-struct Plant<'a> {
+/// The plant `ẏ = f(y)`, `y = [q; q̇]`, under a held drive torque `u`: one state, or a
+/// state per lane ([`lanes`]).
+pub(crate) struct Plant<'a, T: Real = f64> {
     model: &'a Model,
-    data: Data,
+    kernels: Kernels<T>,
+    data: Data<T>,
     actuators: &'a [Actuator],
     armature: Vec<f64>,
-    u: Vec<f64>,
-    tau: Vec<f64>,
-    /// The torque breakdown of one sample, `7 × n` (when it is recorded).
+    u: Vec<T>,
+    tau: Vec<T>,
+    /// The torque breakdown of one sample, `7 × n` (when it is recorded; one state).
     parts: Vec<f64>,
 }
 
-impl Rhs for Plant<'_> {
+impl<'a, T: Real> Plant<'a, T> {
+    fn new(model: &'a Model, actuators: &'a [Actuator], kernels: Kernels<T>) -> Self {
+        let n = model.dof();
+        Plant {
+            model,
+            kernels,
+            data: Data::new(model),
+            actuators,
+            armature: actuators.iter().map(Actuator::armature).collect(),
+            u: vec![T::zero(); n],
+            tau: vec![T::zero(); n],
+            parts: if T::LANES == 1 { vec![0.0; TERM_NAMES.len() * n] } else { vec![] },
+        }
+    }
+}
+
+impl<T: Real> Rhs<T> for Plant<'_, T> {
+    #[inline(always)]
     #[allow(clippy::needless_range_loop)]
-    fn eval(&mut self, y: &[f64], dy: &mut [f64]) {
+    fn eval(&mut self, y: &[T], dy: &mut [T]) {
         let n = self.u.len();
         let (q, qd) = y.split_at(n);
         // τ_net = u - b q̇ - τ_c tanh(q̇ / v_c) ;  q̈ = (D' + diag A)⁻¹ (τ_net - h)   (ABA)
         for i in 0..n {
             self.tau[i] = self.u[i] - self.actuators[i].friction(qd[i]);
         }
-        aba_unchecked(self.model, &mut self.data, q, qd, &self.tau, None, Some(&self.armature));
+        self.kernels.aba(self.model, &mut self.data, q, qd, &self.tau, Some(&self.armature));
         dy[..n].copy_from_slice(qd);
-        dy[n..].copy_from_slice(self.data.qdd.as_slice());
+        dy[n..].copy_from_slice(&self.data.qdd[..n]);
     }
 }
 
@@ -446,25 +467,8 @@ fn simulate_fixed(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn
     let n = model.dof();
     let samples = sim.samples();
     let ticks = sim.ticks();
-    let dry;
-    let control_model = match sim.controller.model {
-        ModelChoice::None => None,
-        ModelChoice::Wet => Some(model),
-        ModelChoice::Dry => {
-            dry = model.with_fluid(None);
-            Some(&dry)
-        }
-    };
-    let mut ctl = ControllerState::new(&sim.controller, control_model, n, Data::new(model));
-    let mut plant = Plant {
-        model,
-        data: Data::new(model),
-        actuators: &sim.actuators,
-        armature: sim.actuators.iter().map(Actuator::armature).collect(),
-        u: vec![0.0; n],
-        tau: vec![0.0; n],
-        parts: vec![0.0; TERM_NAMES.len() * n],
-    };
+    let mut ctl = ControllerState::new(|_| &sim.controller, model, Data::new(model), Kernels::SCALAR);
+    let mut plant = Plant::new(model, &sim.actuators, Kernels::SCALAR);
     let mut out = Trajectory::with_capacity(n, samples, sim.record_terms);
     let (mut qr, mut qdr, mut qddr) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let (mut qf, mut qdf, mut qddf) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);

@@ -1,6 +1,23 @@
 //! Joint references `q_ref(t)` with their first two derivatives (the feedforward needs `q̈_ref`).
 
 use crate::error::{Error, Result};
+use crate::simd::Real;
+
+/// `q = c + Σ A sin(ω t + φ)`, `q̇ = Σ A ω cos(ω t + φ)`, `q̈ = -Σ A ω² sin(ω t + φ)` of the
+/// terms `(A, ω, φ)`, for one reference or a reference per lane ([`super::lanes`]): one
+/// arithmetic, so lanes and single runs follow the same reference.
+#[inline(always)]
+pub(crate) fn sum_of_sines<T: Real>(offset: T, terms: impl Iterator<Item = (T, T, T)>, t: f64) -> (T, T, T) {
+    let t = T::splat(t);
+    let (mut p, mut v, mut a) = (offset, T::zero(), T::zero());
+    for (amp, w, phase) in terms {
+        let (sn, cs) = (w * t + phase).sin_cos();
+        p += amp * sn;
+        v += amp * w * cs;
+        a -= amp * w * w * sn;
+    }
+    (p, v, a)
+}
 
 /// One sinusoid `A sin(2π f t + φ)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -217,18 +234,8 @@ impl Reference {
         match self {
             Reference::Sines { offset, terms } => {
                 for i in 0..offset.len() {
-                    // q = c + Σ A sin(ω t + φ) ;  q̇ = Σ A ω cos(ω t + φ) ;  q̈ = -Σ A ω² sin(ω t + φ)
-                    let (mut p, mut v, mut a) = (offset[i], 0.0, 0.0);
-                    for s in &terms[i] {
-                        let w = std::f64::consts::TAU * s.frequency;
-                        let (sn, cs) = (w * t + s.phase).sin_cos();
-                        p += s.amplitude * sn;
-                        v += s.amplitude * w * cs;
-                        a -= s.amplitude * w * w * sn;
-                    }
-                    q[i] = p;
-                    qd[i] = v;
-                    qdd[i] = a;
+                    let sines = terms[i].iter().map(|s| (s.amplitude, std::f64::consts::TAU * s.frequency, s.phase));
+                    (q[i], qd[i], qdd[i]) = sum_of_sines(offset[i], sines, t);
                 }
             }
             Reference::Quintic { start, goal, t_start, move_time } => {

@@ -31,8 +31,9 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::control::ControllerState;
+use super::kernels::Kernels;
 use super::integrate::{Dopri5, Rhs, Rk4};
-use super::{Actuator, Integrator, ModelChoice, Simulation, Trajectory};
+use super::{Actuator, Integrator, Simulation, Trajectory};
 use crate::algo::aba::aba_unchecked;
 use crate::algo::floating::base_pose;
 use crate::algo::rnea::rnea_unchecked;
@@ -455,16 +456,7 @@ pub(crate) fn simulate_vehicle(
     let period = ticks as f64 * sim.dt;
     // the arm's controller sees the arm on a still base, as today
     let held = model.held_still();
-    let dry;
-    let control_model = match sim.controller.model {
-        ModelChoice::None => None,
-        ModelChoice::Wet => Some(&held),
-        ModelChoice::Dry => {
-            dry = held.with_fluid(None);
-            Some(&dry)
-        }
-    };
-    let mut ctl = ControllerState::new(&sim.controller, control_model, n, Data::new(&held));
+    let mut ctl = ControllerState::new(|_| &sim.controller, &held, Data::new(&held), Kernels::SCALAR);
     // the vehicle starts at the model's origin, still, upright: its reference pose
     let mut vc = VehicleController {
         control,
@@ -670,6 +662,7 @@ fn record(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::ModelChoice;
 
     #[test]
     fn allocation_meets_a_feasible_wrench_with_least_norm_and_respects_limits() {

@@ -1,0 +1,117 @@
+//! The two dynamics calls of a simulation loop — the plant's forward dynamics (ABA) and the
+//! controller's inverse dynamics (RNEA) — for one state ([`Kernels::SCALAR`]) or for a state
+//! per SIMD lane, each lane width compiled once with its target features (the recursion
+//! inlined into it). The loops around them ([`super::simulate`]'s, [`super::lanes`]') are
+//! generic over [`Real`] and light; only these calls need the vector instructions.
+
+use crate::algo::aba::{aba_t, aba_unchecked};
+use crate::algo::forces::Terms;
+use crate::algo::rnea::{rnea_t, rnea_unchecked};
+use crate::algo::Data;
+use crate::model::Model;
+use crate::simd::{F64x2, Real};
+#[cfg(target_arch = "x86_64")]
+use crate::simd::{F64x4, F64x8};
+
+/// `q̈ = ABA(q, q̇, τ)` with the rotor inertias `armature` on the diagonal, into `data.qdd`.
+type AbaKernel<T> = unsafe fn(&Model, &mut Data<T>, &[T], &[T], &[T], Option<&[f64]>);
+/// `τ = RNEA(q, q̇, q̈)` of `terms`, into `data.tau`.
+type RneaKernel<T> = unsafe fn(&Model, &mut Data<T>, &[T], &[T], &[T], Terms);
+
+/// A simulation's dynamics calls at one lane width. One exists only for code this CPU runs:
+/// the scalar and 2-lane ones anywhere, the wider ones made by an `unsafe` constructor whose
+/// caller has checked the CPU's features.
+#[derive(Clone, Copy)]
+pub(crate) struct Kernels<T: Real> {
+    aba: AbaKernel<T>,
+    rnea: RneaKernel<T>,
+}
+
+impl<T: Real> Kernels<T> {
+    /// The plant's forward dynamics (see [`AbaKernel`]).
+    #[inline(always)]
+    pub fn aba(&self, model: &Model, data: &mut Data<T>, q: &[T], qd: &[T], tau: &[T], armature: Option<&[f64]>) {
+        // SAFETY: a `Kernels` holds only kernels this CPU runs (its constructors).
+        unsafe { (self.aba)(model, data, q, qd, tau, armature) }
+    }
+
+    /// The controller's inverse dynamics (see [`RneaKernel`]).
+    #[inline(always)]
+    pub fn rnea(&self, model: &Model, data: &mut Data<T>, q: &[T], qd: &[T], qdd: &[T], terms: Terms) {
+        // SAFETY: as above.
+        unsafe { (self.rnea)(model, data, q, qd, qdd, terms) }
+    }
+}
+
+impl Kernels<f64> {
+    /// One state: the checked entry points' own paths (AVX2 where the CPU has it, a
+    /// floating base's state split off).
+    pub const SCALAR: Kernels<f64> = Kernels { aba: aba_scalar, rnea: rnea_scalar };
+}
+
+fn aba_scalar(m: &Model, d: &mut Data, q: &[f64], qd: &[f64], tau: &[f64], armature: Option<&[f64]>) {
+    aba_unchecked(m, d, q, qd, tau, None, armature)
+}
+
+fn rnea_scalar(m: &Model, d: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], terms: Terms) {
+    rnea_unchecked(m, d, q, qd, qdd, None, terms)
+}
+
+impl Kernels<F64x2> {
+    /// Two lanes (SSE2, which every x86-64 CPU runs; plain arrays elsewhere).
+    pub const W2: Kernels<F64x2> = Kernels { aba: aba_w2, rnea: rnea_w2 };
+}
+
+fn aba_w2(m: &Model, d: &mut Data<F64x2>, q: &[F64x2], qd: &[F64x2], tau: &[F64x2], armature: Option<&[f64]>) {
+    aba_t(m, d, q, qd, tau, |_| None, armature)
+}
+
+fn rnea_w2(m: &Model, d: &mut Data<F64x2>, q: &[F64x2], qd: &[F64x2], qdd: &[F64x2], terms: Terms) {
+    rnea_t::<F64x2, true>(m, d, q, qd, qdd, |_| None, terms)
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Kernels<F64x4> {
+    /// Four lanes, AVX2 and FMA.
+    ///
+    /// # Safety
+    /// The CPU must run AVX2 and FMA.
+    pub unsafe fn w4() -> Kernels<F64x4> {
+        Kernels { aba: aba_w4, rnea: rnea_w4 }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn aba_w4(m: &Model, d: &mut Data<F64x4>, q: &[F64x4], qd: &[F64x4], tau: &[F64x4], armature: Option<&[f64]>) {
+    aba_t(m, d, q, qd, tau, |_| None, armature)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn rnea_w4(m: &Model, d: &mut Data<F64x4>, q: &[F64x4], qd: &[F64x4], qdd: &[F64x4], terms: Terms) {
+    rnea_t::<F64x4, true>(m, d, q, qd, qdd, |_| None, terms)
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Kernels<F64x8> {
+    /// Eight lanes, AVX-512F (with AVX2 and FMA).
+    ///
+    /// # Safety
+    /// The CPU must run AVX-512F, AVX2 and FMA.
+    pub unsafe fn w8() -> Kernels<F64x8> {
+        Kernels { aba: aba_w8, rnea: rnea_w8 }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+unsafe fn aba_w8(m: &Model, d: &mut Data<F64x8>, q: &[F64x8], qd: &[F64x8], tau: &[F64x8], armature: Option<&[f64]>) {
+    aba_t(m, d, q, qd, tau, |_| None, armature)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+unsafe fn rnea_w8(m: &Model, d: &mut Data<F64x8>, q: &[F64x8], qd: &[F64x8], qdd: &[F64x8], terms: Terms) {
+    rnea_t::<F64x8, true>(m, d, q, qd, qdd, |_| None, terms)
+}
