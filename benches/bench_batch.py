@@ -111,7 +111,7 @@ def main() -> None:
         t0 = time.perf_counter(); one_plain(); t_p.append(time.perf_counter() - t0)
         t0 = time.perf_counter(); mj(); t_mj.append(time.perf_counter() - t0)
     t_b, t_1, t_p, t_mj = min(t_b), min(t_1), min(t_p), min(t_mj)
-    print(f"machine: {cpu()}; mujoco {mujoco.__version__}; lane width {ha._core.lane_width()}")
+    print(f"machine: {cpu()}; mujoco {mujoco.__version__}; lanes: {ha._core.lane_kind()}")
     print(f"{N} runs of lin2010, 10 s at 1 kHz ({nstep} steps), RK4, sea water, PD + wet feedforward, summaries")
     print(f"  ha.simulate_batch, {N} runs       {t_b:8.3f} s   {t_b / N * 1e3:7.2f} ms per run")
     print(f"  one ha.simulate (breakdown)     {t_1 * 1e3:8.2f} ms   per batch run: {t_b / N / t_1:.3f} of a call")

@@ -230,8 +230,12 @@ def loads(text: str, name: str = "<string>") -> Arm:
     """Load a model from TOML text; ``name`` labels it in error messages and warnings."""
 
 def lane_width() -> int:
-    """States per SIMD instruction in a batch on this CPU: ``HYDROARM_LANES``, or the fastest
-    width measured at the first call (8 with AVX-512, 4 with AVX2, 2, or 1)."""
+    """States a batch runs side by side in SIMD lanes on this CPU: ``HYDROARM_LANES``, or the
+    fastest width measured at the first call (8 with AVX-512 or in two AVX2 vectors, 4 with
+    AVX2, 2, or 1)."""
+
+def lane_kind() -> str:
+    """``lane_width`` in words, with the instructions, e.g. ``"8 lanes (AVX-512)"``."""
 
 def builtin_models() -> list[str]:
     """Names of the built-in models."""

@@ -948,11 +948,17 @@ fn toml_to_py(py: Python<'_>, v: &toml::Value) -> PyResult<PyObject> {
     })
 }
 
-/// The number of states a batch runs per SIMD instruction on this CPU: `HYDROARM_LANES`, or
-/// the fastest width measured at the first call.
+/// The number of states a batch runs side by side in SIMD lanes on this CPU:
+/// `HYDROARM_LANES`, or the fastest width measured at the first call.
 #[pyfunction]
 fn lane_width(py: Python<'_>) -> usize {
     py.allow_threads(|| hydroarm::algo::batch::best_width().lanes())
+}
+
+/// [`lane_width`] in words, with the instructions (e.g. "8 lanes (AVX-512)").
+#[pyfunction]
+fn lane_kind(py: Python<'_>) -> &'static str {
+    py.allow_threads(|| hydroarm::algo::batch::best_width().describe())
 }
 
 /// Names of the built-in models.
@@ -986,6 +992,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(parse_toml, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_models, m)?)?;
     m.add_function(wrap_pyfunction!(lane_width, m)?)?;
+    m.add_function(wrap_pyfunction!(lane_kind, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_source, m)?)?;
     sim::register(m)?;
     Ok(())

@@ -242,8 +242,8 @@ def report(arm) -> str:
                    f"{controller.get('kind', 'pd_feedforward')!r} with the {controller.get('model', 'wet')!r} model")
     from hydroarm import _core
 
-    out += ["", f"Batches run {_core.lane_width()} states per SIMD instruction on this CPU (the fastest width "
-            "measured; HYDROARM_LANES=1|2|4|8 overrides)"]
+    out += ["", f"Batches run states side by side in {_core.lane_kind()} on this CPU (the fastest width "
+            "measured; HYDROARM_LANES=1|2|4|8|8avx2 overrides)"]
     if arm.warnings:
         out += ["", f"{len(arm.warnings)} warning(s) about this model, listed on stderr"]
     return "\n".join(out)

@@ -400,7 +400,8 @@ def to_octave(dyn, name: str | None = None, *, progress=None) -> str:
     ``[tau, D, H, G, T] = NAME(q, qd, qdd)`` with column or row vectors of length n.
     ``progress``: see the module's docstring."""
     report = progress if progress is not None else _quiet
-    name = _ident(name or f"{dyn.name}_dynamics")
+    # (the model's identifier as C's prefix has it, so an empty or non-ASCII name gives arm_dynamics)
+    name = _ident(name) if name else f"{_ident(dyn.name)}_dynamics"
     pr = _OctPrinter({"inline": True})
     n = dyn.n
     report("export", 0, 3)

@@ -163,6 +163,12 @@ unsafe fn rnea_block_w8<const CHAIN: bool>(model: &Model, q: &[f64], qd: &[f64],
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
+unsafe fn rnea_block_w8_avx2<const CHAIN: bool>(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: Terms, out: &mut [f64]) {
+    rnea_block::<F64x8, CHAIN>(model, q, qd, qdd, terms, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn rnea_block_w4<const CHAIN: bool>(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: Terms, out: &mut [f64]) {
     rnea_block::<F64x4, CHAIN>(model, q, qd, qdd, terms, out)
 }
@@ -220,8 +226,8 @@ pub fn rnea_batch(
 ) -> Result<()> {
     let rows = check_batch(model, &[("q", q), ("qd", qd), ("qdd", qdd)], out)?;
     let width = width.unwrap_or_else(best_width);
-    if width.lanes() > Width::widest().lanes() {
-        return Err(Error::value("width", format!("this CPU does not run {} lanes", width.lanes())));
+    if !width.runs() {
+        return Err(Error::value("width", format!("this CPU does not run {width:?} ({} lanes)", width.lanes())));
     }
     let n = model.dof();
     if rows == 0 {
@@ -235,11 +241,15 @@ pub fn rnea_batch(
             (Width::W1, false) => rnea_block::<f64, false>(model, q, qd, qdd, terms, out),
             (Width::W2, true) => rnea_block::<F64x2, true>(model, q, qd, qdd, terms, out),
             (Width::W2, false) => rnea_block::<F64x2, false>(model, q, qd, qdd, terms, out),
-            // SAFETY: `width` is at most `Width::widest()`, which checked the CPU features.
+            // SAFETY: this CPU runs `width` (checked above).
             #[cfg(target_arch = "x86_64")]
             (Width::W4, true) => unsafe { rnea_block_w4::<true>(model, q, qd, qdd, terms, out) },
             #[cfg(target_arch = "x86_64")]
             (Width::W4, false) => unsafe { rnea_block_w4::<false>(model, q, qd, qdd, terms, out) },
+            #[cfg(target_arch = "x86_64")]
+            (Width::W8Avx2, true) => unsafe { rnea_block_w8_avx2::<true>(model, q, qd, qdd, terms, out) },
+            #[cfg(target_arch = "x86_64")]
+            (Width::W8Avx2, false) => unsafe { rnea_block_w8_avx2::<false>(model, q, qd, qdd, terms, out) },
             #[cfg(target_arch = "x86_64")]
             (Width::W8, true) => unsafe { rnea_block_w8::<true>(model, q, qd, qdd, terms, out) },
             #[cfg(target_arch = "x86_64")]

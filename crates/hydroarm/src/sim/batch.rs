@@ -174,6 +174,7 @@ fn each<R: Send>(runs: &[(&Model, &Simulation)], f: impl Fn(&Model, &Simulation)
 mod tests {
     use super::*;
     use crate::sim::{Controller, Law, ModelChoice, Reference};
+    use crate::simd::dispatch::Width;
 
     fn run_of(model: &Model, amplitude: f64) -> Simulation {
         let n = model.dof();
@@ -248,13 +249,26 @@ mod tests {
                 })
                 .collect();
             let runs: Vec<(&Model, &Simulation)> = sims.iter().map(|s| (&arm, s)).collect();
+            let singles: Vec<RunSummary> = sims.iter().map(|s| RunSummary::of(&simulate(&arm, s, None).unwrap())).collect();
             let many = summarise_many(&runs);
+            let check = |k: usize, got: &RunSummary, how: &str| {
+                let d = differ(got, &singles[k]);
+                assert!(d < 1e-12, "{law:?} run {k} ({how}): {d:e}\n{got:?}\n{:?}", singles[k]);
+                d
+            };
             let mut worst = 0.0f64;
-            for (k, s) in sims.iter().enumerate() {
-                let one = RunSummary::of(&simulate(&arm, s, None).unwrap());
-                let d = differ(many[k].as_ref().unwrap(), &one);
-                assert!(d < 1e-12, "{law:?} run {k}: {d:e}\n{:?}\n{one:?}", many[k].as_ref().unwrap());
-                worst = worst.max(d);
+            for (k, got) in many.iter().enumerate() {
+                worst = worst.max(check(k, got.as_ref().unwrap(), "summarise_many"));
+            }
+            // every width this CPU runs, groups and a part group
+            for width in Width::supported().into_iter().filter(|w| w.lanes() > 1) {
+                let refs: Vec<&Simulation> = sims.iter().collect();
+                for (g, group) in refs.chunks(width.lanes()).enumerate() {
+                    let got = lanes::summarise_group_at(width, &arm, group).expect("no lane stops");
+                    for (j, sum) in got.iter().enumerate() {
+                        worst = worst.max(check(g * width.lanes() + j, sum, &format!("{width:?}")));
+                    }
+                }
             }
             eprintln!("{law:?}: lanes against single runs, largest relative difference {worst:e}");
         }

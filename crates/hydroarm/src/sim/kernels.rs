@@ -102,6 +102,26 @@ impl Kernels<F64x8> {
     pub unsafe fn w8() -> Kernels<F64x8> {
         Kernels { aba: aba_w8, rnea: rnea_w8 }
     }
+
+    /// Eight lanes in two AVX2 vectors each ([`crate::simd::dispatch::Width::W8Avx2`]).
+    ///
+    /// # Safety
+    /// The CPU must run AVX2 and FMA.
+    pub unsafe fn w8_avx2() -> Kernels<F64x8> {
+        Kernels { aba: aba_w8_avx2, rnea: rnea_w8_avx2 }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn aba_w8_avx2(m: &Model, d: &mut Data<F64x8>, q: &[F64x8], qd: &[F64x8], tau: &[F64x8], armature: Option<&[f64]>) {
+    aba_t(m, d, q, qd, tau, |_| None, armature)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn rnea_w8_avx2(m: &Model, d: &mut Data<F64x8>, q: &[F64x8], qd: &[F64x8], qdd: &[F64x8], terms: Terms) {
+    rnea_t::<F64x8, true>(m, d, q, qd, qdd, |_| None, terms)
 }
 
 #[cfg(target_arch = "x86_64")]

@@ -50,13 +50,23 @@ pub(crate) fn width() -> usize {
 /// The summaries of up to [`width`] compatible runs, each checked already; `None` if a lane
 /// stopped (leave the runs to [`super::simulate`]).
 pub(crate) fn summarise_group(model: &Model, sims: &[&Simulation]) -> Option<Vec<RunSummary>> {
-    match best_width() {
+    summarise_group_at(best_width(), model, sims)
+}
+
+/// [`summarise_group`] at a given width (`None` also for one lane, or a width this CPU does
+/// not run); at most `width.lanes()` runs.
+pub(crate) fn summarise_group_at(width: Width, model: &Model, sims: &[&Simulation]) -> Option<Vec<RunSummary>> {
+    if !width.runs() || sims.is_empty() || sims.len() > width.lanes() {
+        return None;
+    }
+    match width {
         Width::W1 => None,
         Width::W2 => group::<F64x2>(model, sims, Kernels::W2),
-        // SAFETY (the kernels): best_width runs only a width this CPU has (Width::widest
-        // checked the features).
+        // SAFETY (the kernels): best_width gives only a width this CPU runs (Width::runs).
         #[cfg(target_arch = "x86_64")]
         Width::W4 => unsafe { group_w4(model, sims) },
+        #[cfg(target_arch = "x86_64")]
+        Width::W8Avx2 => unsafe { group_w8_avx2(model, sims) },
         #[cfg(target_arch = "x86_64")]
         Width::W8 => unsafe { group_w8(model, sims) },
         #[cfg(not(target_arch = "x86_64"))]
@@ -73,6 +83,16 @@ pub(crate) fn summarise_group(model: &Model, sims: &[&Simulation]) -> Option<Vec
 #[target_feature(enable = "avx2,fma")]
 unsafe fn group_w4(model: &Model, sims: &[&Simulation]) -> Option<Vec<RunSummary>> {
     group::<F64x4>(model, sims, Kernels::w4())
+}
+
+/// [`group`] in eight lanes of two AVX2 vectors each.
+///
+/// # Safety
+/// The CPU must run AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn group_w8_avx2(model: &Model, sims: &[&Simulation]) -> Option<Vec<RunSummary>> {
+    group::<F64x8>(model, sims, Kernels::w8_avx2())
 }
 
 /// [`group`] in eight lanes, compiled with AVX-512F.

@@ -15,23 +15,30 @@ pub enum Width {
     W2,
     /// Four lanes (AVX2 + FMA).
     W4,
+    /// Eight lanes in two AVX2 vectors each (AVX2 + FMA): where a CPU has no AVX-512, two
+    /// independent chains of 4-lane instructions per operation. The recursions are bound by
+    /// latency more than by throughput, so the second chain fills the idle issue slots: on
+    /// the lane simulations of `lin2010`, 12% faster than [`Width::W4`] (Xeon family 6
+    /// model 167, AVX-512 unused).
+    W8Avx2,
     /// Eight lanes (AVX-512F).
     W8,
 }
 
 impl Width {
-    /// The width the environment variable `HYDROARM_LANES` (1, 2, 4 or 8) names, if this
-    /// CPU runs it (to compare widths on one machine).
+    /// The width the environment variable `HYDROARM_LANES` names, if this CPU runs it (to
+    /// compare widths on one machine): `1`, `2`, `4`, `8` (AVX-512 where the CPU has it, else
+    /// two AVX2 vectors) or `8avx2` ([`Width::W8Avx2`] on any AVX2 CPU).
     pub fn asked() -> Option<Width> {
-        let widest = Width::widest();
         let asked = std::env::var("HYDROARM_LANES").ok().and_then(|v| match v.trim() {
             "1" => Some(Width::W1),
             "2" => Some(Width::W2),
             "4" => Some(Width::W4),
-            "8" => Some(Width::W8),
+            "8" if Width::W8.runs() => Some(Width::W8),
+            "8" | "8avx2" => Some(Width::W8Avx2),
             _ => None,
         });
-        asked.filter(|w| w.lanes() <= widest.lanes())
+        asked.filter(|w| w.runs())
     }
 
     /// The width batches use, chosen once: the one `HYDROARM_LANES` names, else the fastest
@@ -43,8 +50,9 @@ impl Width {
         *BEST.get_or_init(|| Width::asked().unwrap_or_else(|| Width::fastest(&Width::supported(), measure)))
     }
 
-    /// The fastest of `widths` (more than one lane) by `measure`, best of three each: a
-    /// narrower width must be more than 10% faster to be chosen over a wider one.
+    /// The fastest of `widths` (more than one lane; listed narrowest first, as
+    /// [`Width::supported`] lists them) by `measure`, best of three each: a width listed
+    /// earlier must be more than 10% faster to be chosen over one listed later.
     pub fn fastest(widths: &[Width], measure: impl Fn(Width) -> f64) -> Width {
         let mut best = (Width::widest(), f64::INFINITY);
         for &w in widths.iter().rev().filter(|w| w.lanes() > 1) {
@@ -56,24 +64,34 @@ impl Width {
         best.0
     }
 
-    /// The widest this CPU runs.
+    /// The widest this CPU runs (of the widest instructions).
     pub fn widest() -> Width {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::is_x86_feature_detected!("avx512f") {
-                return Width::W8;
-            }
-            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-                return Width::W4;
-            }
-        }
-        Width::W2
+        *Width::supported().last().expect("one lane runs anywhere")
     }
 
-    /// Every width this CPU runs, narrowest first.
+    /// Whether this CPU runs the width's instructions.
+    pub fn runs(self) -> bool {
+        match self {
+            Width::W1 | Width::W2 => true,
+            Width::W4 | Width::W8Avx2 => has_avx2_fma(),
+            Width::W8 => has_avx512(),
+        }
+    }
+
+    /// Every width this CPU runs, narrowest first (by lanes, then by instructions).
     pub fn supported() -> Vec<Width> {
-        let best = Width::widest();
-        [Width::W1, Width::W2, Width::W4, Width::W8].into_iter().filter(|w| w.lanes() <= best.lanes()).collect()
+        [Width::W1, Width::W2, Width::W4, Width::W8Avx2, Width::W8].into_iter().filter(|w| w.runs()).collect()
+    }
+
+    /// In words: the lanes and the instructions.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Width::W1 => "1 lane (one state at a time)",
+            Width::W2 => "2 lanes (SSE2)",
+            Width::W4 => "4 lanes (AVX2)",
+            Width::W8Avx2 => "8 lanes (two AVX2 vectors each)",
+            Width::W8 => "8 lanes (AVX-512)",
+        }
     }
 
     /// Number of lanes.
@@ -82,7 +100,7 @@ impl Width {
             Width::W1 => 1,
             Width::W2 => 2,
             Width::W4 => 4,
-            Width::W8 => 8,
+            Width::W8Avx2 | Width::W8 => 8,
         }
     }
 }
@@ -99,13 +117,24 @@ pub fn has_avx2_fma() -> bool {
     false
 }
 
+/// Whether this CPU runs AVX-512F code with AVX2 and FMA (the 8-lane kernels' features).
+pub fn has_avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        static RUNS: OnceLock<bool> = OnceLock::new();
+        *RUNS.get_or_init(|| std::is_x86_feature_detected!("avx512f") && has_avx2_fma())
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
 #[cfg(test)]
 mod tests {
     use super::Width;
 
     #[test]
     fn the_fastest_width_wins_and_ties_go_to_the_wider() {
-        let all = [Width::W1, Width::W2, Width::W4, Width::W8];
+        let all = [Width::W1, Width::W2, Width::W4, Width::W8Avx2, Width::W8];
         // 512-bit instructions at a lowered clock: four lanes run faster than eight
         let slow8 = |w: Width| match w {
             Width::W8 => 1.0,
@@ -113,6 +142,10 @@ mod tests {
             _ => 2.0,
         };
         assert_eq!(Width::fastest(&all, slow8), Width::W4);
+        // no AVX-512: two AVX2 vectors per lane vector beat one
+        let avx2 = [Width::W1, Width::W2, Width::W4, Width::W8Avx2];
+        assert_eq!(Width::fastest(&avx2, |w| if w == Width::W8Avx2 { 0.88 } else { 1.0 }), Width::W8Avx2);
+        assert_eq!(Width::fastest(&avx2, |w| if w == Width::W8Avx2 { 1.2 } else { 1.0 }), Width::W4);
         // within 10%: the wider
         assert_eq!(Width::fastest(&all, |w| if w == Width::W4 { 0.95 } else { 1.0 }), Width::W8);
         assert_eq!(Width::fastest(&all[..2], |_| 1.0), Width::W2);
