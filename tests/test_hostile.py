@@ -139,6 +139,29 @@ def test_a_fifo_or_device_is_refused_not_read(tmp_path, special):
     assert r.returncode == 2 and "not a regular file" in r.stderr, r.stderr
 
 
+@pytest.mark.parametrize("tail, where, message", [
+    # the reproducer, cut to the file cap: one huge array under an unknown key
+    ("[junk]\nx = [" + ",".join(["1.5"] * 150_000) + "]\n", "junk.x", "an array of more than 100000 values"),
+    # many arrays, each within the cap
+    ("[junk]\n" + "".join(f"k{i} = [{','.join(['1'] * 50)}]\n" for i in range(25_000)), "junk.k", "holds more than 1000000 values"),
+    # many keys
+    ("[junk]\n" + "".join(f"k{i} = 1\n" for i in range(100_001)), "junk.k", "sets more than 100000 keys"),
+])
+def test_a_file_holding_too_much_is_refused_before_it_is_parsed(tmp_path, capsys, tail, where, message):
+    from cliutil import run_cli
+
+    path = tmp_path / "big.toml"
+    path.write_text(ha.builtin_source("lin2010") + "\n" + tail)
+    rc, out, err = run_cli(capsys, "info", str(path))
+    assert rc == 2 and out == "" and err.count("\n") == 1, err[:300]
+    assert "big.toml:" in err and where in err and message in err, err
+    # the same from the API, and through the reader the other layers use
+    with pytest.raises(ha.ModelError, match=message):
+        ha.load(path)
+    with pytest.raises(ha.ModelError, match=message):
+        ha._core.parse_toml(path.read_text(), str(path))
+
+
 def test_impossible_runs_are_errors_not_aborts():
     arm = ha.load("lin2010")
     with pytest.raises(ValueError, match=r"dt: .* more than a run may take"):

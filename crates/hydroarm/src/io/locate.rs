@@ -51,7 +51,7 @@ pub fn one_line(s: &str) -> String {
 
 /// The dotted field path at a 1-based line, from the table headers above it (used when the
 /// text is not valid TOML, so that no parse tree is at hand).
-fn field_at(text: &str, line: usize) -> String {
+pub(crate) fn field_at(text: &str, line: usize) -> String {
     let lines: Vec<&str> = text.lines().collect();
     let mut table = String::new();
     let mut index = 0;

@@ -3,6 +3,7 @@
 //!
 //! A model file is data: nothing in it is evaluated.
 
+pub mod extent;
 mod locate;
 mod schema;
 pub mod simulation;
@@ -102,6 +103,7 @@ pub fn load_builtin(name: &str) -> Result<Model> {
 /// everywhere. Errors as [`load_str`]'s.
 pub fn parse_document(text: &str, file: &str) -> Result<toml::Table> {
     let file = &locate::one_line(file);
+    extent::check(text, file)?;
     toml::from_str(text).map_err(|e| locate::toml_error(text, file, &e))
 }
 
@@ -111,6 +113,7 @@ pub fn parse_document(text: &str, file: &str) -> Result<toml::Table> {
 /// or its table); every warning in [`Model::warnings`] has the same form.
 pub fn load_str(text: &str, file: &str) -> Result<Model> {
     let file = &locate::one_line(file);
+    extent::check(text, file)?;
     let schema: FileSchema = toml::from_str(text).map_err(|e| locate::toml_error(text, file, &e))?;
     let mut warnings = vec![];
     let doc: toml::Table = toml::from_str(text).map_err(|e| locate::toml_error(text, file, &e))?;
