@@ -391,3 +391,38 @@ def test_a_signal_during_simulate_leaves_the_old_output_set_whole(tmp_path, sig)
             assert p.returncode == 130 and err.decode().strip().splitlines()[-1] == "hydroarm: interrupted", err.decode()
         assert {q.name: q.read_bytes() for q in out.iterdir()} == old, f"{sig} at {delay} s"
         assert sorted(q.name for q in tmp_path.iterdir()) == ["run"], f"{sig} at {delay} s left {sorted(tmp_path.iterdir())}"
+
+
+def test_a_signal_during_the_swap_waits_until_the_new_set_is_whole(tmp_path, monkeypatch):
+    # the renames that move a staged set in are one step: SIGINT arriving at the first of
+    # them stops the command only after the last, so the folder holds the new set whole
+    import signal
+
+    from hydroarm import _files
+
+    out = tmp_path / "run"
+    out.mkdir()
+    for name in ("a.csv", "b.csv", "c.csv"):
+        (out / name).write_text("old")
+    real, calls = os.replace, []
+
+    def interrupted(src, dst):
+        calls.append(dst)
+        if len(calls) == 1:
+            os.kill(os.getpid(), signal.SIGINT)
+        real(src, dst)
+
+    monkeypatch.setattr(_files.os, "replace", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        with _files.staged_output(out) as stage:
+            for name in ("a.csv", "b.csv", "c.csv"):
+                (stage / name).write_text("new")
+    assert len(calls) == 3
+    assert {p.name: p.read_text() for p in out.iterdir()} == {"a.csv": "new", "b.csv": "new", "c.csv": "new"}
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["run"]
+    # a URDF and its sidecar the same way
+    calls.clear()
+    files = {tmp_path / "arm.urdf": "new urdf", tmp_path / "arm.hydro.toml": "new sidecar"}
+    with pytest.raises(KeyboardInterrupt):
+        _files.atomic_write_set(files)
+    assert len(calls) == 2 and all(p.read_text() == t for p, t in files.items())

@@ -5,8 +5,13 @@ from __future__ import annotations
 import contextlib
 import os
 import re
+import signal
 import tempfile
+import threading
 from pathlib import Path
+
+# the signals that stop a command (cli.terminate_as_interrupt turns SIGTERM into Ctrl-C's)
+_STOPS = {signal.SIGINT, signal.SIGTERM}
 
 
 def safe_component(name: str) -> str:
@@ -77,11 +82,34 @@ def atomic_write(path: str | os.PathLike, mode: str = "w", **kwargs):
         raise
 
 
+@contextlib.contextmanager
+def _signals_held():
+    """SIGINT and SIGTERM held back for the block (the renames that swap a set of files in):
+    one that arrives meanwhile is raised again when the block ends, so it stops the command
+    after the swap, never halfway through it. (Python runs signal handlers on the main
+    thread, and the process's other threads may take the signal, so they are held by
+    handlers that note them, not by a thread's signal mask.)"""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending: list[int] = []
+    # (a handler installed from C, None here, cannot be put back: that signal is left alone)
+    old = {s: signal.signal(s, lambda signum, _frame: pending.append(signum)) for s in _STOPS if signal.getsignal(s) is not None}
+    try:
+        yield
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+        if pending:
+            signal.raise_signal(pending[0])
+
+
 def atomic_write_set(files: dict[Path, str], encoding: str = "utf-8") -> None:
     """Write several text files as one set (a URDF and its hydro sidecar): every file into a
     temporary file beside its destination, each flushed to disk, and only then all renamed
     onto their destinations; a failure or a signal before the renames leaves every
-    destination as it was and no temporary file behind."""
+    destination as it was and no temporary file behind, and a signal during them is held
+    until they are done."""
     temps: list[tuple[str, Path]] = []
     umask = os.umask(0)
     os.umask(umask)
@@ -96,8 +124,9 @@ def atomic_write_set(files: dict[Path, str], encoding: str = "utf-8") -> None:
                 f.write(text)
                 f.flush()
                 os.fsync(f.fileno())
-        for tmp, path in temps:
-            os.replace(tmp, path)
+        with _signals_held():
+            for tmp, path in temps:
+                os.replace(tmp, path)
     except BaseException:
         for tmp, _ in temps:
             with contextlib.suppress(FileNotFoundError):
@@ -119,8 +148,8 @@ def staged_output(folder: str | os.PathLike):
     beside ``folder`` (yielded); only when it finishes without an exception are they moved into
     ``folder`` (made if missing), each by an atomic rename, so that an error, a crash of the
     computation or Ctrl-C before the end leaves ``folder`` as it was — never the new files of
-    one run beside the old of another. Other files in ``folder`` are left alone. The staging
-    folder is removed in every case."""
+    one run beside the old of another; a signal during the renames is held until they are done.
+    Other files in ``folder`` are left alone. The staging folder is removed in every case."""
     import shutil
 
     folder = Path(folder)
@@ -129,7 +158,8 @@ def staged_output(folder: str | os.PathLike):
     try:
         yield stage
         folder.mkdir(parents=True, exist_ok=True)
-        for p in sorted(stage.iterdir()):
-            os.replace(p, folder / p.name)
+        with _signals_held():
+            for p in sorted(stage.iterdir()):
+                os.replace(p, folder / p.name)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
