@@ -113,7 +113,15 @@ pub fn parse_document(text: &str, file: &str) -> Result<toml::Table> {
 /// or its table); every warning in [`Model::warnings`] has the same form.
 pub fn load_str(text: &str, file: &str) -> Result<Model> {
     let file = &locate::one_line(file);
-    extent::check(text, file)?;
+    let extent = extent::check(text, file)?;
+    if let Some(skeleton) = extent.skeleton(text) {
+        // an unknown key, said without first building the long arrays' values
+        if let Err(e) = toml::from_str::<FileSchema>(&skeleton) {
+            if e.message().starts_with("unknown field") {
+                return Err(locate::toml_error(&skeleton, file, &e));
+            }
+        }
+    }
     let schema: FileSchema = toml::from_str(text).map_err(|e| locate::toml_error(text, file, &e))?;
     let mut warnings = vec![];
     let doc: toml::Table = toml::from_str(text).map_err(|e| locate::toml_error(text, file, &e))?;
