@@ -70,6 +70,28 @@ fn rnea_w2(m: &Model, d: &mut Data<F64x2>, q: &[F64x2], qd: &[F64x2], qdd: &[F64
     rnea_t::<F64x2, true>(m, d, q, qd, qdd, |_| None, terms)
 }
 
+/// The two kernels of one lane type compiled with `features`: `aba` and `rnea` functions
+/// (each `unsafe`: the CPU must run the features).
+macro_rules! lane_kernels {
+    ($aba:ident, $rnea:ident, $t:ty, $features:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        unsafe fn $aba(m: &Model, d: &mut Data<$t>, q: &[$t], qd: &[$t], tau: &[$t], armature: Option<&[f64]>) {
+            aba_t(m, d, q, qd, tau, |_| None, armature)
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        unsafe fn $rnea(m: &Model, d: &mut Data<$t>, q: &[$t], qd: &[$t], qdd: &[$t], terms: Terms) {
+            rnea_t::<$t, true>(m, d, q, qd, qdd, |_| None, terms)
+        }
+    };
+}
+
+lane_kernels!(aba_w4, rnea_w4, F64x4, "avx2,fma");
+lane_kernels!(aba_w8_avx2, rnea_w8_avx2, F64x8, "avx2,fma");
+lane_kernels!(aba_w8, rnea_w8, F64x8, "avx512f,avx2,fma");
+
 #[cfg(target_arch = "x86_64")]
 impl Kernels<F64x4> {
     /// Four lanes, AVX2 and FMA.
@@ -79,18 +101,6 @@ impl Kernels<F64x4> {
     pub unsafe fn w4() -> Kernels<F64x4> {
         Kernels { aba: aba_w4, rnea: rnea_w4 }
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn aba_w4(m: &Model, d: &mut Data<F64x4>, q: &[F64x4], qd: &[F64x4], tau: &[F64x4], armature: Option<&[f64]>) {
-    aba_t(m, d, q, qd, tau, |_| None, armature)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn rnea_w4(m: &Model, d: &mut Data<F64x4>, q: &[F64x4], qd: &[F64x4], qdd: &[F64x4], terms: Terms) {
-    rnea_t::<F64x4, true>(m, d, q, qd, qdd, |_| None, terms)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -110,28 +120,4 @@ impl Kernels<F64x8> {
     pub unsafe fn w8_avx2() -> Kernels<F64x8> {
         Kernels { aba: aba_w8_avx2, rnea: rnea_w8_avx2 }
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn aba_w8_avx2(m: &Model, d: &mut Data<F64x8>, q: &[F64x8], qd: &[F64x8], tau: &[F64x8], armature: Option<&[f64]>) {
-    aba_t(m, d, q, qd, tau, |_| None, armature)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn rnea_w8_avx2(m: &Model, d: &mut Data<F64x8>, q: &[F64x8], qd: &[F64x8], qdd: &[F64x8], terms: Terms) {
-    rnea_t::<F64x8, true>(m, d, q, qd, qdd, |_| None, terms)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,fma")]
-unsafe fn aba_w8(m: &Model, d: &mut Data<F64x8>, q: &[F64x8], qd: &[F64x8], tau: &[F64x8], armature: Option<&[f64]>) {
-    aba_t(m, d, q, qd, tau, |_| None, armature)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,fma")]
-unsafe fn rnea_w8(m: &Model, d: &mut Data<F64x8>, q: &[F64x8], qd: &[F64x8], qdd: &[F64x8], terms: Terms) {
-    rnea_t::<F64x8, true>(m, d, q, qd, qdd, |_| None, terms)
 }
