@@ -230,6 +230,10 @@ mod tests {
         let base = crate::io::BUILTIN.iter().find(|(n, _)| *n == "lin2010").unwrap().1;
         for tail in ["\n[junk]\nx = [", "\n[[link]]\nmas = 1\nx = ["] {
             let text = format!("{base}{tail}{}]\n", vec!["1.5"; 50_000].join(","));
+            // the skeleton alone says it (the values of the long array never parsed)
+            let skeleton = check(&text, "big.toml").unwrap().skeleton(&text).expect("a long array");
+            let early = toml::from_str::<super::super::FileSchema>(&skeleton).unwrap_err();
+            assert!(early.message().starts_with("unknown field"), "{}", early.message());
             let got = crate::io::load_str(&text, "big.toml").unwrap_err().to_string();
             let whole = toml::from_str::<super::super::FileSchema>(&text).unwrap_err();
             let want = super::super::locate::toml_error(&text, "big.toml", &whole).to_string();
