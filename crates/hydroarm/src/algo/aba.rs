@@ -3,7 +3,8 @@
 //! lagged).
 
 use super::floating::{from_free_flyer, split_base};
-use super::forces::{base_current, body_force_t, drag_stage, vehicle_force_t, Terms};
+use super::coeffs::{BodyCoeffs, Coeffs};
+use super::forces::{body_force_t, vehicle_force_t, Terms};
 use super::rnea::{check_fext, check_q};
 use super::{check_len, Data};
 use crate::error::Result;
@@ -20,8 +21,8 @@ use crate::spatial::{Sym6, Vec6, S6, V3};
 /// in the recursion it adds to `D_i` (Featherstone 2008, §7.3 and §9.6).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn aba_t<T: Real>(
-    model: &Model,
+pub(crate) fn aba_t<T: Real, C: Coeffs<T>>(
+    coeffs: &C,
     data: &mut Data<T>,
     q: &[T],
     qd: &[T],
@@ -29,6 +30,7 @@ pub(crate) fn aba_t<T: Real>(
     fext: impl Fn(usize) -> Option<S6<T>>,
     armature: Option<&[f64]>,
 ) {
+    let model = coeffs.model();
     let n = model.dof();
     // on a floating base the vehicle is λ of the roots: its state is in `data` (set by the
     // checked entry points), its acceleration is solved for, first in q̈
@@ -37,12 +39,8 @@ pub(crate) fn aba_t<T: Real>(
     // one state: the drag of all bodies at once, after the first pass (as in RNEA)
     let drag_after = T::LANES == 1 && model.fluid.is_some();
     let terms = Terms { drag: !drag_after, ..Terms::ALL };
-    let current = base_current(model);
-    let (g0, u0) = if floating {
-        (data.base_g, data.base_u)
-    } else {
-        (V3::splat(&model.gravity), current.map_or_else(V3::zero, |u| V3::splat(&u)))
-    };
+    let current = coeffs.current();
+    let (g0, u0) = if floating { (data.base_g, data.base_u) } else { (coeffs.gravity(), current.unwrap_or_else(V3::zero)) };
     let v0 = data.base_v;
     let (mut v, mut g, mut u) = (v0, g0, u0);
     for i in 0..n {
@@ -65,8 +63,8 @@ pub(crate) fn aba_t<T: Real>(
         }
         let ui = if current.is_some() { Some(&u) } else { None };
         data.c[i] = joint.cross_motion_t(&v, qd[i]);
-        data.yaba[i] = Sym6::splat_c(&model.bodies[i].inertia_sym);
-        data.pa[i] = body_force_t(model, i, &v, ui, &g, fext(i), terms, None);
+        data.yaba[i] = coeffs.body(i).inertia_sym();
+        data.pa[i] = body_force_t(coeffs, i, &v, ui, &g, fext(i), terms, None);
         if drag_after {
             data.vr[i] = S6::new(v.w, v.v - u);
         }
@@ -77,7 +75,7 @@ pub(crate) fn aba_t<T: Real>(
     }
     if drag_after {
         // p^A_i -= f_drag,i(v_r,i): every cylinder of the arm at once, in SIMD lanes
-        drag_stage(model, &data.vr, &mut data.drag);
+        coeffs.drag_stage(&data.vr, &mut data.drag);
         for (p, d) in data.pa.iter_mut().zip(&data.drag) {
             *p -= *d;
         }

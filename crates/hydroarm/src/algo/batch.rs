@@ -145,7 +145,7 @@ fn rnea_block<T: Real, const CHAIN: bool>(model: &Model, q: &[f64], qd: &[f64], 
                 lqdd[j] = T::from_fn(|k| *gqdd.get_unchecked(k * n + j));
             }
         }
-        rnea_tree::<T, true, CHAIN>(model, &mut data, &lq, &lqd, &lqdd, |_| None, terms);
+        rnea_tree::<T, true, CHAIN, Model>(model, &mut data, &lq, &lqd, &lqdd, |_| None, terms);
         let out = &mut out[r0 * n..(r0 + w).min(rows) * n];
         for (k, row) in out.chunks_exact_mut(n).enumerate() {
             for (o, t) in row.iter_mut().zip(&data.tau) {

@@ -9,7 +9,8 @@
 //! and first moment (`BodyDynamics::net`). Hydrodynamic forces follow Kirchhoff's equations
 //! in the velocity relative to the fluid (Fossen 2011, §6.4 and §10.3).
 
-use crate::hydro::{cylinder_drag_t, lumped_damping_t, Cylinder, Fluid};
+use super::coeffs::{BodyCoeffs, Coeffs, ModelBody};
+use crate::hydro::lumped_damping_t;
 use crate::model::{BodyDynamics, Model};
 use crate::simd::Real;
 use crate::spatial::{mul6_c, mul6_lin_c, mul_rigid_c, RigidInertia, Vec3, S6, V3};
@@ -53,11 +54,12 @@ pub(crate) fn base_current(model: &Model) -> Option<Vec3> {
 /// `u` is the current `u_c` in body coordinates; without one (`None`) the velocity terms are
 /// `v ×* ((I_rb + M_A) v)`. Drag is included here only where `terms.drag` asks (the callers
 /// take one state's drag for all bodies at once, [`drag_stage`]). The result is added to `p`
-/// (`None`: nothing yet), over any [`Real`].
+/// (`None`: nothing yet), over any [`Real`], with the coefficients `c` of one model or of a
+/// model per lane.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn body_force_t<T: Real>(
-    model: &Model,
+pub(crate) fn body_force_t<T: Real, C: Coeffs<T>>(
+    c: &C,
     i: usize,
     v: &S6<T>,
     u: Option<&V3<T>>,
@@ -66,7 +68,7 @@ pub(crate) fn body_force_t<T: Real>(
     terms: Terms,
     p: Option<S6<T>>,
 ) -> S6<T> {
-    wet_force_t(&model.bodies[i], &model.links[i].cylinders, model.fluid.as_ref(), v, u, g, fext, terms, p)
+    wet_force_t(&c.body(i), v, u, g, fext, terms, p)
 }
 
 /// [`body_force_t`] for a floating base's vehicle (`body` its dynamics, its cylinders those of
@@ -81,16 +83,14 @@ pub(crate) fn vehicle_force_t<T: Real>(
     terms: Terms,
     p: Option<S6<T>>,
 ) -> S6<T> {
-    wet_force_t(body, &model.base.cylinders, model.fluid.as_ref(), v, u, g, None, terms, p)
+    let body = ModelBody { body, cylinders: &model.base.cylinders, fluid: model.fluid.as_ref() };
+    wet_force_t(&body, v, u, g, None, terms, p)
 }
 
-/// The force a body needs, as [`body_force_t`] says, from its dynamics and cylinders.
+/// The force a body needs, as [`body_force_t`] says, from its coefficients.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn wet_force_t<T: Real>(
-    body: &BodyDynamics,
-    cylinders: &[Cylinder],
-    fluid: Option<&Fluid>,
+    body: &impl BodyCoeffs<T>,
     v: &S6<T>,
     u: Option<&V3<T>>,
     g: &V3<T>,
@@ -102,21 +102,21 @@ fn wet_force_t<T: Real>(
         Some(u) => {
             let vr = S6::new(v.w, v.v - *u);
             if terms.velocity {
-                let h = mul_rigid_c(&body.rigid_body, v);
+                let h = body.rigid_mul(v);
                 // (no closures here: one left out of line would lose the caller's target features)
                 let mut q = match p {
                     Some(p) => v.cross_force_add(&h, &p),
                     None => v.cross_force(&h),
                 };
-                q += mul6_lin_c(&body.added, &v.w.cross(u));
-                p = Some(vr.cross_force_add(&mul6_c(&body.added, &vr), &q));
+                q += body.added_lin_mul(&v.w.cross(u));
+                p = Some(vr.cross_force_add(&body.added_mul(&vr), &q));
             }
             vr
         }
         None => {
             if terms.velocity {
                 // (I_rb + M_A) v, in one product when the body is wet
-                let h = if body.wet { mul6_c(&body.inertia, v) } else { mul_rigid_c(&body.rigid_body, v) };
+                let h = body.inertia_mul(v);
                 p = Some(match p {
                     Some(p) => v.cross_force_add(&h, &p),
                     None => v.cross_force(&h),
@@ -125,27 +125,13 @@ fn wet_force_t<T: Real>(
             *v
         }
     };
-    if let (true, Some(fluid)) = (terms.drag, fluid) {
-        for cyl in cylinders {
-            let f = cylinder_drag_t(cyl, &vr, fluid.density, fluid.kinematic_viscosity);
-            p = Some(match p {
-                Some(p) => p - f,
-                None => -f,
-            });
-        }
-        for d in &body.damping {
-            let f = lumped_damping_t(d, &vr);
-            p = Some(match p {
-                Some(p) => p - f,
-                None => -f,
-            });
-        }
+    if terms.drag {
+        p = body.sub_drag(&vr, p);
     }
     if terms.gravity {
         // -[h × g; m g] = [g × h; -m g] for the net (weight minus buoyancy) mass m and first
         // moment h
-        let (m, h) = body.net;
-        let (h, m) = (V3::splat(&h), T::splat(-m));
+        let (m, h) = body.neg_net();
         p = Some(match p {
             Some(p) => S6::new(g.cross_add(&h, &p.w), g.scale_add(m, &p.v)),
             None => S6::new(g.cross(&h), g.scale(m)),

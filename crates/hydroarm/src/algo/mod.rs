@@ -8,6 +8,7 @@
 
 pub mod aba;
 pub mod batch;
+pub(crate) mod coeffs;
 pub mod crba;
 pub mod data;
 pub mod floating;

@@ -1,12 +1,13 @@
 //! Recursive Newton–Euler inverse dynamics on a tree, in water or in vacuum.
 
-use super::forces::{base_current, body_force_t, drag_stage, vehicle_force_t, weight_wrench, Terms, BIAS, DRAG, GRAVITY};
+use super::coeffs::{BodyCoeffs, Coeffs};
+use super::forces::{body_force_t, vehicle_force_t, weight_wrench, Terms, BIAS, DRAG, GRAVITY};
 use super::floating::{check_quaternion, split_base};
 use super::{check_len, Data};
 use crate::error::{Error, Result};
 use crate::model::Model;
 use crate::simd::Real;
-use crate::spatial::{mul6_c, mul_rigid_c, Vec6, S6, V3};
+use crate::spatial::{mul6_c, Vec6, S6, V3};
 
 /// The recursion, over any [`Real`] (one state, or a state per lane): the torques
 /// `data.tau` of the parts selected by `terms`, with `fext(i)` the external wrench on body `i`.
@@ -17,8 +18,8 @@ use crate::spatial::{mul6_c, mul_rigid_c, Vec6, S6, V3};
 /// ([`drag_stage`]).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn rnea_t<T: Real, const BATCH: bool>(
-    model: &Model,
+pub(crate) fn rnea_t<T: Real, const BATCH: bool, C: Coeffs<T>>(
+    coeffs: &C,
     data: &mut Data<T>,
     q: &[T],
     qd: &[T],
@@ -27,18 +28,18 @@ pub(crate) fn rnea_t<T: Real, const BATCH: bool>(
     terms: Terms,
 ) {
     // a chain carries each body's quantities to the next in registers
-    if model.chain {
-        rnea_tree::<T, BATCH, true>(model, data, q, qd, qdd, fext, terms)
+    if coeffs.model().chain {
+        rnea_tree::<T, BATCH, true, C>(coeffs, data, q, qd, qdd, fext, terms)
     } else {
-        rnea_tree::<T, BATCH, false>(model, data, q, qd, qdd, fext, terms)
+        rnea_tree::<T, BATCH, false, C>(coeffs, data, q, qd, qdd, fext, terms)
     }
 }
 
 /// [`rnea_t`] for a serial chain (`CHAIN`: `λ(i) = i - 1`) or any tree.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn rnea_tree<T: Real, const BATCH: bool, const CHAIN: bool>(
-    model: &Model,
+pub(crate) fn rnea_tree<T: Real, const BATCH: bool, const CHAIN: bool, C: Coeffs<T>>(
+    coeffs: &C,
     data: &mut Data<T>,
     q: &[T],
     qd: &[T],
@@ -46,6 +47,7 @@ pub(crate) fn rnea_tree<T: Real, const BATCH: bool, const CHAIN: bool>(
     fext: impl Fn(usize) -> Option<S6<T>>,
     terms: Terms,
 ) {
+    let model = coeffs.model();
     let n = model.dof();
     // a floating base moves: its state is in `data` (set by the checked entry points), its
     // wrench goes first in τ
@@ -57,12 +59,8 @@ pub(crate) fn rnea_tree<T: Real, const BATCH: bool, const CHAIN: bool>(
     // nobody records them. (Never in a fluid: the trick would accelerate the added mass.)
     let gravity_in_a = BATCH && !floating && terms.gravity && terms.inertia && model.fluid.is_none();
     let body_terms = Terms { drag: terms.drag && !drag_after, gravity: terms.gravity && !gravity_in_a, ..terms };
-    let current = base_current(model);
-    let (g0, u0) = if floating {
-        (data.base_g, data.base_u)
-    } else {
-        (V3::splat(&model.gravity), current.map_or_else(V3::zero, |u| V3::splat(&u)))
-    };
+    let current = coeffs.current();
+    let (g0, u0) = if floating { (data.base_g, data.base_u) } else { (coeffs.gravity(), current.unwrap_or_else(V3::zero)) };
     let (v0, a0) = (data.base_v, data.base_a);
     // the previous body's v, a, g, u: its child's parent on a chain (and, before the first
     // body, the base's)
@@ -104,15 +102,8 @@ pub(crate) fn rnea_tree<T: Real, const BATCH: bool, const CHAIN: bool>(
         }
         let ui = if current.is_some() { Some(&u) } else { None };
         // f_i = I_i a_i + p_i(v_i, v_i - c_i)
-        let body = &model.bodies[i];
-        let ia = if !terms.inertia {
-            None
-        } else if body.wet {
-            Some(mul6_c(&body.inertia, &a))
-        } else {
-            Some(mul_rigid_c(&body.rigid_body, &a))
-        };
-        fs[i] = body_force_t(model, i, &v, ui, &g, fext(i), body_terms, ia);
+        let ia = if terms.inertia { Some(coeffs.body(i).inertia_mul(&a)) } else { None };
+        fs[i] = body_force_t(coeffs, i, &v, ui, &g, fext(i), body_terms, ia);
         if drag_after {
             vr[i] = S6::new(v.w, v.v - u);
         }
@@ -127,7 +118,7 @@ pub(crate) fn rnea_tree<T: Real, const BATCH: bool, const CHAIN: bool>(
     }
     if drag_after {
         // f_i -= f_drag,i(v_r,i)
-        drag_stage(model, vr, drag);
+        coeffs.drag_stage(vr, drag);
         for (f, d) in fs.iter_mut().zip(drag.iter()) {
             *f -= *d;
         }
@@ -184,7 +175,7 @@ pub(crate) fn rnea_unchecked(
         return unsafe { rnea_avx2(model, data, q, qd, qdd, fext, terms) };
     }
     let fext = |i: usize| fext.map(|fe| S6::from(&fe[i]));
-    rnea_t::<f64, false>(model, data, q, qd, qdd, fext, terms);
+    rnea_t::<f64, false, Model>(model, data, q, qd, qdd, fext, terms);
 }
 
 /// [`rnea_t`] for one state compiled with AVX2 (the same arithmetic, in VEX instructions:
@@ -201,7 +192,7 @@ unsafe fn rnea_avx2(
     terms: Terms,
 ) {
     let fext = |i: usize| fext.map(|fe| S6::from(&fe[i]));
-    rnea_t::<f64, false>(model, data, q, qd, qdd, fext, terms);
+    rnea_t::<f64, false, Model>(model, data, q, qd, qdd, fext, terms);
 }
 
 /// Check optional external wrenches: one per body, finite.

@@ -218,6 +218,34 @@ pub(crate) struct CylLanes<T> {
 }
 
 impl<T: Real> CylLanes<T> {
+    /// A cylinder of fixed `Cd` per lane, `lane(k)` and the fluid's density there: the
+    /// lanes' own geometry and coefficients (a design study's variants of one arm).
+    pub(crate) fn from_lanes<'c>(lane: impl Fn(usize) -> (&'c Cylinder, f64)) -> Self {
+        let one: Vec<CylLanes<f64>> = (0..T::LANES).map(|k| CylLanes::splat(lane(k).0, lane(k).1)).collect();
+        let v3 = |f: fn(&CylLanes<f64>) -> V3<f64>| V3(std::array::from_fn(|c| T::from_fn(|k| f(&one[k]).0[c])));
+        CylLanes {
+            from: v3(|g| g.from),
+            e: v3(|g| g.e),
+            l: T::from_fn(|k| one[k].l),
+            inv_l: T::from_fn(|k| one[k].inv_l),
+            kd: T::from_fn(|k| one[k].kd),
+            kf: T::from_fn(|k| one[k].kf),
+        }
+    }
+
+    /// Two cylinders side by side, as a [`Pair`] of lane vectors.
+    #[inline(always)]
+    pub(crate) fn pair(a: &Self, b: &Self) -> CylLanes<Pair<T>> {
+        CylLanes {
+            from: V3::pair(&a.from, &b.from),
+            e: V3::pair(&a.e, &b.e),
+            l: Pair(a.l, b.l),
+            inv_l: Pair(a.inv_l, b.inv_l),
+            kd: Pair(a.kd, b.kd),
+            kf: Pair(a.kf, b.kf),
+        }
+    }
+
     /// `cyl` in every lane.
     #[inline(always)]
     fn splat(cyl: &Cylinder, density: f64) -> Self {
@@ -306,18 +334,7 @@ impl DragPack {
             .chunks(4)
             .map(|chunk| {
                 let lane = |k: usize| &chunk[k.min(chunk.len() - 1)];
-                let one: [CylLanes<f64>; 4] = std::array::from_fn(|k| CylLanes::splat(&lane(k).1, density));
-                let v3 = |f: &dyn Fn(&CylLanes<f64>) -> V3<f64>| {
-                    V3(std::array::from_fn(|c| PackLanes::from_fn(|k| f(&one[k]).0[c])))
-                };
-                let geom = CylLanes {
-                    from: v3(&|g| g.from),
-                    e: v3(&|g| g.e),
-                    l: PackLanes::from_fn(|k| one[k].l),
-                    inv_l: PackLanes::from_fn(|k| one[k].inv_l),
-                    kd: PackLanes::from_fn(|k| one[k].kd),
-                    kf: PackLanes::from_fn(|k| one[k].kf),
-                };
+                let geom = CylLanes::<PackLanes>::from_lanes(|k| (&lane(k).1, density));
                 let axial = chunk.iter().any(|(_, c)| c.cf != 0.0);
                 (std::array::from_fn(|k| lane(k).0), chunk.len(), geom, axial)
             })
@@ -343,17 +360,8 @@ impl DragPack {
         let mut pairs = self.fixed.chunks_exact(2);
         for two in &mut pairs {
             let ((i, ca), (j, cb)) = (&two[0], &two[1]);
-            let (ga, gb) = (CylLanes::<T>::splat(ca, rho), CylLanes::<T>::splat(cb, rho));
-            let g = CylLanes {
-                from: V3::pair(&ga.from, &gb.from),
-                e: V3::pair(&ga.e, &gb.e),
-                l: Pair(ga.l, gb.l),
-                inv_l: Pair(ga.inv_l, gb.inv_l),
-                kd: Pair(ga.kd, gb.kd),
-                kf: Pair(ga.kf, gb.kf),
-            };
-            let (ua, a, b) = normal_velocity(&g, &S6::pair(&vr[*i], &vr[*j]));
-            let (da, db) = drag_wrench(&g, ua, &a, &b, g.kd, ca.cf != 0.0 || cb.cf != 0.0).unpair();
+            let g = CylLanes::pair(&CylLanes::<T>::splat(ca, rho), &CylLanes::<T>::splat(cb, rho));
+            let (da, db) = fixed_cd_drag(&g, ca.cf != 0.0 || cb.cf != 0.0, &S6::pair(&vr[*i], &vr[*j])).unpair();
             out[*i] += da;
             out[*j] += db;
         }
@@ -403,11 +411,19 @@ impl DragPack {
     }
 }
 
+/// The drag wrench of a cylinder of fixed `Cd` per lane (one cylinder's, as
+/// [`cylinder_drag_t`], with the axial friction where `axial`): a [`DragPack`] group's, or
+/// each lane its own cylinder's.
+#[inline(always)]
+pub(crate) fn fixed_cd_drag<T: Real>(geom: &CylLanes<T>, axial: bool, vr: &S6<T>) -> S6<T> {
+    let (ua, a, b) = normal_velocity(geom, vr);
+    drag_wrench(geom, ua, &a, &b, geom.kd, axial)
+}
+
 /// The drag of one [`DragPack`] group.
 #[inline(always)]
 fn pack_group(geom: &CylLanes<PackLanes>, axial: bool, vr: &S6<PackLanes>) -> S6<PackLanes> {
-    let (ua, a, b) = normal_velocity(geom, vr);
-    drag_wrench(geom, ua, &a, &b, geom.kd, axial)
+    fixed_cd_drag(geom, axial, vr)
 }
 
 #[cfg(target_arch = "x86_64")]

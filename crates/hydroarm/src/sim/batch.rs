@@ -136,8 +136,7 @@ pub fn summarise_many(runs: &[(&Model, &Simulation)]) -> Vec<Result<RunSummary>>
     };
     let group = |g: &std::ops::Range<usize>| -> Vec<Result<RunSummary>> {
         if g.len() > 1 {
-            let sims: Vec<&Simulation> = runs[g.clone()].iter().map(|(_, s)| *s).collect();
-            if let Some(out) = lanes::summarise_group(runs[g.start].0, &sims) {
+            if let Some(out) = lanes::summarise_group(&runs[g.clone()]) {
                 return out.into_iter().map(Ok).collect();
             }
         }
@@ -211,12 +210,18 @@ mod tests {
     }
 
     /// The largest difference between two summaries, relative to the larger figure of each
-    /// field and joint.
+    /// field and joint; the tracking errors' relative to 1 rad where they are smaller (an
+    /// error of 1e-7 rad is the difference of two angles near 1 rad, whose last bits, 1e-16,
+    /// it cannot resolve: its own relative difference would be 1e-9 for an ulp of `q`).
     fn differ(a: &RunSummary, b: &RunSummary) -> f64 {
         a.fields()
             .iter()
             .zip(b.fields())
-            .flat_map(|(x, y)| x.iter().zip(y).map(|(p, q)| (p - q).abs() / p.abs().max(q.abs()).max(1e-300)))
+            .zip(SUMMARY_NAMES)
+            .flat_map(|((x, y), name)| {
+                let floor = if name.starts_with("error") { 1.0 } else { 1e-300 };
+                x.iter().zip(y).map(move |(p, q)| (p - q).abs() / p.abs().max(q.abs()).max(floor))
+            })
             .fold(0.0, f64::max)
     }
 
@@ -262,9 +267,8 @@ mod tests {
             }
             // every width this CPU runs, groups and a part group
             for width in Width::supported().into_iter().filter(|w| w.lanes() > 1) {
-                let refs: Vec<&Simulation> = sims.iter().collect();
-                for (g, group) in refs.chunks(width.lanes()).enumerate() {
-                    let got = lanes::summarise_group_at(width, &arm, group).expect("no lane stops");
+                for (g, group) in runs.chunks(width.lanes()).enumerate() {
+                    let got = lanes::summarise_group_at(width, group).expect("no lane stops");
                     for (j, sum) in got.iter().enumerate() {
                         worst = worst.max(check(g * width.lanes() + j, sum, &format!("{width:?}")));
                     }
@@ -272,6 +276,105 @@ mod tests {
             }
             eprintln!("{law:?}: lanes against single runs, largest relative difference {worst:e}");
         }
+    }
+
+    /// Variant `k` of an arm in sea water: its own `Cd` and `Ca` on every cylinder, payload
+    /// mass, current and density (a design study's parameters).
+    fn variant(arm: &Model, k: usize) -> Model {
+        let x = k as f64;
+        let mut m = arm.clone();
+        for link in &mut m.links {
+            for c in &mut link.cylinders {
+                c.cd = crate::hydro::DragCoefficient::Fixed(0.8 + 0.07 * x);
+                c.ca = 0.8 + 0.04 * x;
+                c.cf = if k % 3 == 0 { 0.0 } else { 0.004 };
+            }
+        }
+        let mut fluid = crate::hydro::Fluid::seawater();
+        fluid.current = crate::spatial::Vec3::new(0.05 * x, -0.02, 0.01 * x);
+        fluid.density = 1000.0 + 3.0 * x;
+        let c = crate::spatial::Vec3::new(0.0, 0.0, 0.03);
+        let payload = crate::model::Payload {
+            mass: 0.5 * x,
+            com: c,
+            inertia: crate::spatial::Mat3::identity() * (1e-3 * x),
+            volume: 2e-4 * x,
+            cob: c,
+        };
+        m.with_payload(Some(payload)).with_fluid(Some(fluid))
+    }
+
+    #[test]
+    fn lanes_of_one_structure_and_their_own_coefficients_equal_their_runs_one_at_a_time() {
+        // eleven variants of one arm (Cd, Ca, Cf, payload, current, density), each its own
+        // reference and gains; every law, with the wet and the dry model
+        let arm = crate::io::load_builtin("lin2010").unwrap();
+        let models: Vec<Model> = (0..11).map(|k| variant(&arm, k)).collect();
+        assert!(models.windows(2).all(|w| w[0] != w[1] && lanes::compatible((&w[0], &run_of(&arm, 0.1)), (&w[1], &run_of(&arm, 0.1)))));
+        for (law, choice) in [(Law::PdFeedforward, ModelChoice::Wet), (Law::ComputedTorque, ModelChoice::Dry), (Law::Pid, ModelChoice::Wet)] {
+            let sims: Vec<Simulation> = (0..11)
+                .map(|k| {
+                    let mut s = run_of(&arm, 0.1 + 0.05 * k as f64);
+                    s.controller.law = law;
+                    s.controller.model = choice;
+                    if law == Law::ComputedTorque {
+                        s.controller.kp = vec![100.0; 3];
+                        s.controller.kd = vec![20.0; 3];
+                    }
+                    if law == Law::Pid {
+                        s.controller.ki = vec![10.0, 1.0, 0.1];
+                    }
+                    s.record_terms = false;
+                    s
+                })
+                .collect();
+            let runs: Vec<(&Model, &Simulation)> = models.iter().zip(&sims).collect();
+            let singles: Vec<RunSummary> = runs.iter().map(|(m, s)| RunSummary::of(&simulate(m, s, None).unwrap())).collect();
+            let mut worst = 0.0f64;
+            for (k, got) in summarise_many(&runs).iter().enumerate() {
+                worst = worst.max(differ(got.as_ref().unwrap(), &singles[k]));
+            }
+            for width in Width::supported().into_iter().filter(|w| w.lanes() > 1) {
+                for (g, group) in runs.chunks(width.lanes()).enumerate() {
+                    let got = lanes::summarise_group_at(width, group).expect("no lane stops");
+                    for (j, sum) in got.iter().enumerate() {
+                        let d = differ(sum, &singles[g * width.lanes() + j]);
+                        assert!(d < 1e-12, "{law:?} {width:?} run {}: {d:e}\n{sum:?}\n{:?}", g * width.lanes() + j, singles[g * width.lanes() + j]);
+                        worst = worst.max(d);
+                    }
+                }
+            }
+            assert!(worst < 1e-12, "{law:?}: {worst:e}");
+            // (the variants differ: a lane that read another's coefficients would show)
+            assert!(differ(&singles[0], &singles[10]) > 1e-3);
+            eprintln!("{law:?}: lanes of their own models against single runs, largest relative difference {worst:e}");
+        }
+    }
+
+    #[test]
+    fn lanes_share_a_structure_not_a_different_tree_fluid_or_current() {
+        let arm = crate::io::load_builtin("lin2010").unwrap();
+        let s = run_of(&arm, 0.2);
+        let share = |a: &Model, b: &Model| lanes::compatible((a, &s), (b, &s));
+        assert!(share(&variant(&arm, 1), &variant(&arm, 2)));
+        // in vacuum against in water; still water against a current
+        assert!(!share(&arm.with_fluid(None), &arm));
+        let still = arm.with_fluid(Some(crate::hydro::Fluid::seawater()));
+        assert!(!share(&still, &variant(&arm, 1)));
+        // another tree: a joint placed elsewhere, a cylinder more, a Cd from the Reynolds number
+        let mut moved = arm.clone();
+        moved.joints[1] = crate::io::load_builtin("lin2010").unwrap().joints[2].clone();
+        assert!(!share(&moved, &arm));
+        let mut more = arm.clone();
+        let extra = more.links[1].cylinders[0];
+        more.links[1].cylinders.push(extra);
+        let more = more.with_fluid(more.fluid);
+        assert!(!share(&more, &arm));
+        let mut dnv = arm.clone();
+        dnv.links[2].cylinders[0].cd = crate::hydro::DragCoefficient::Dnv;
+        let dnv = dnv.with_fluid(dnv.fluid);
+        assert!(!share(&dnv, &arm));
+        assert!(share(&dnv, &dnv.clone()));
     }
 
     #[test]

@@ -4,6 +4,7 @@
 use std::borrow::Cow;
 
 use super::kernels::Kernels;
+use crate::algo::coeffs::Coeffs;
 use crate::algo::{Data, Terms};
 use crate::model::Model;
 use crate::simd::Real;
@@ -120,11 +121,11 @@ impl Actuator {
 
 /// The controller's memory and workspaces during one run, or during a run per lane (each
 /// lane its own gains and integral; the law and its model shared).
-pub(crate) struct ControllerState<'m, T: Real = f64> {
+pub(crate) struct ControllerState<'m, T: Real = f64, C: Coeffs<T> = Model> {
     law: Law,
-    /// The model of the model terms (`None` for `ModelChoice::None`).
-    model: Option<Cow<'m, Model>>,
-    kernels: Kernels<T>,
+    /// The model of the model terms (`None` for `ModelChoice::None`): one, or one per lane.
+    model: Option<Cow<'m, C>>,
+    kernels: Kernels<T, C>,
     data: Data<T>,
     kp: Vec<T>,
     kd: Vec<T>,
@@ -135,17 +136,17 @@ pub(crate) struct ControllerState<'m, T: Real = f64> {
     zero: Vec<T>,
 }
 
-impl<'m, T: Real> ControllerState<'m, T> {
+impl<'m, T: Real, C: Coeffs<T>> ControllerState<'m, T, C> {
     /// The state of `controller(k)` in lane `k` (the same law and model in every lane),
     /// whose model terms use `plant` as its [`ModelChoice`] says (the plant itself, or the
     /// plant dry); `data` is a workspace for the RNEA of `kernels`.
-    pub fn new<'c>(controller: impl Fn(usize) -> &'c Controller, plant: &'m Model, data: Data<T>, kernels: Kernels<T>) -> Self {
+    pub fn new<'c>(controller: impl Fn(usize) -> &'c Controller, plant: &'m C, data: Data<T>, kernels: Kernels<T, C>) -> Self {
         let first = controller(0);
-        let n = plant.dof();
+        let n = plant.model().dof();
         let model = match first.model {
             ModelChoice::None => None,
             ModelChoice::Wet => Some(Cow::Borrowed(plant)),
-            ModelChoice::Dry => Some(Cow::Owned(plant.with_fluid(None))),
+            ModelChoice::Dry => Some(Cow::Owned(plant.dry())),
         };
         let gain = |f: fn(&Controller) -> &[f64]| -> Vec<T> { (0..n).map(|i| T::from_fn(|k| f(controller(k))[i])).collect() };
         ControllerState {

@@ -1,6 +1,7 @@
-//! Runs in SIMD lanes: a group of runs of one arm — the same model, step, length, controller
-//! law, rate and model, and drives; each its own reference, gains and initial state — one
-//! run per lane, advanced together by RK4. The same loop as [`super::simulate`]'s on a fixed
+//! Runs in SIMD lanes: a group of runs of one arm — the same structure (tree, wet bodies,
+//! kinds of cylinders: [`LaneCoeffs::share`]), step, length, controller law, rate and model,
+//! and drives; each its own coefficients, payload, fluid, current, reference, gains and
+//! initial state — one run per lane, advanced together by RK4. The same loop as [`super::simulate`]'s on a fixed
 //! base (a tick: the demand from the state and the reference, the drives' limits, the held
 //! torque; RK4 steps to the next tick, the derivative recorded at a sample reused as the next
 //! step's first stage) and the same parts — [`ControllerState`], [`Plant`], [`Rk4`], the
@@ -14,10 +15,11 @@
 use super::batch::{RunSummary, SummaryAcc};
 use super::control::ControllerState;
 use super::integrate::{Rhs, Rk4};
-use super::kernels::Kernels;
+use super::kernels::{Kernels, LaneKernels};
 use super::reference::sum_of_sines;
 use super::{Integrator, Plant, Simulation};
 use crate::algo::batch::best_width;
+use crate::algo::coeffs::LaneCoeffs;
 use crate::algo::Data;
 use crate::model::Model;
 use crate::simd::dispatch::Width;
@@ -25,15 +27,16 @@ use crate::simd::{F64x2, Real};
 #[cfg(target_arch = "x86_64")]
 use crate::simd::{F64x4, F64x8};
 
-/// Whether two runs can share a lane group: the same plant and everything that shapes the
-/// loop (the step, the samples, the ticks, the law and its model, the drives), RK4, a fixed
-/// base. References, gains and initial states may differ.
+/// Whether two runs can share a lane group: plants of one structure ([`LaneCoeffs::share`])
+/// and everything that shapes the loop (the step, the samples, the ticks, the law and its
+/// model, the drives), RK4, a fixed base. The plants' coefficients, payloads, fluids and
+/// currents, and the references, gains and initial states may differ.
 pub(crate) fn compatible(a: (&Model, &Simulation), b: (&Model, &Simulation)) -> bool {
     let ((ma, sa), (mb, sb)) = (a, b);
     let plain = |m: &Model, s: &Simulation| !m.floating() && s.integrator == Integrator::Rk4;
     plain(ma, sa)
         && plain(mb, sb)
-        && (std::ptr::eq(ma, mb) || ma == mb)
+        && LaneCoeffs::<f64>::share(ma, mb)
         && sa.dt == sb.dt
         && sa.samples() == sb.samples()
         && sa.ticks() == sb.ticks()
@@ -47,28 +50,28 @@ pub(crate) fn width() -> usize {
     best_width().lanes()
 }
 
-/// The summaries of up to [`width`] compatible runs, each checked already; `None` if a lane
-/// stopped (leave the runs to [`super::simulate`]).
-pub(crate) fn summarise_group(model: &Model, sims: &[&Simulation]) -> Option<Vec<RunSummary>> {
-    summarise_group_at(best_width(), model, sims)
+/// The summaries of up to [`width`] compatible runs, `(plant, simulation)`, each checked
+/// already; `None` if a lane stopped (leave the runs to [`super::simulate`]).
+pub(crate) fn summarise_group(runs: &[(&Model, &Simulation)]) -> Option<Vec<RunSummary>> {
+    summarise_group_at(best_width(), runs)
 }
 
 /// [`summarise_group`] at a given width (`None` also for one lane, or a width this CPU does
 /// not run); at most `width.lanes()` runs.
-pub(crate) fn summarise_group_at(width: Width, model: &Model, sims: &[&Simulation]) -> Option<Vec<RunSummary>> {
-    if !width.runs() || sims.is_empty() || sims.len() > width.lanes() {
+pub(crate) fn summarise_group_at(width: Width, runs: &[(&Model, &Simulation)]) -> Option<Vec<RunSummary>> {
+    if !width.runs() || runs.is_empty() || runs.len() > width.lanes() {
         return None;
     }
     match width {
         Width::W1 => None,
-        Width::W2 => group::<F64x2>(model, sims, Kernels::W2),
+        Width::W2 => group::<F64x2>(runs, Kernels::W2),
         // SAFETY (the kernels): best_width gives only a width this CPU runs (Width::runs).
         #[cfg(target_arch = "x86_64")]
-        Width::W4 => unsafe { group_w4(model, sims) },
+        Width::W4 => unsafe { group_w4(runs) },
         #[cfg(target_arch = "x86_64")]
-        Width::W8Avx2 => unsafe { group_w8_avx2(model, sims) },
+        Width::W8Avx2 => unsafe { group_w8_avx2(runs) },
         #[cfg(target_arch = "x86_64")]
-        Width::W8 => unsafe { group_w8(model, sims) },
+        Width::W8 => unsafe { group_w8(runs) },
         #[cfg(not(target_arch = "x86_64"))]
         _ => None,
     }
@@ -81,8 +84,8 @@ pub(crate) fn summarise_group_at(width: Width, model: &Model, sims: &[&Simulatio
 /// The CPU must run AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn group_w4(model: &Model, sims: &[&Simulation]) -> Option<Vec<RunSummary>> {
-    group::<F64x4>(model, sims, Kernels::w4())
+unsafe fn group_w4(runs: &[(&Model, &Simulation)]) -> Option<Vec<RunSummary>> {
+    group::<F64x4>(runs, Kernels::w4())
 }
 
 /// [`group`] in eight lanes of two AVX2 vectors each.
@@ -91,8 +94,8 @@ unsafe fn group_w4(model: &Model, sims: &[&Simulation]) -> Option<Vec<RunSummary
 /// The CPU must run AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn group_w8_avx2(model: &Model, sims: &[&Simulation]) -> Option<Vec<RunSummary>> {
-    group::<F64x8>(model, sims, Kernels::w8_avx2())
+unsafe fn group_w8_avx2(runs: &[(&Model, &Simulation)]) -> Option<Vec<RunSummary>> {
+    group::<F64x8>(runs, Kernels::w8_avx2())
 }
 
 /// [`group`] in eight lanes, compiled with AVX-512F.
@@ -101,8 +104,8 @@ unsafe fn group_w8_avx2(model: &Model, sims: &[&Simulation]) -> Option<Vec<RunSu
 /// The CPU must run AVX-512F, AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
-unsafe fn group_w8(model: &Model, sims: &[&Simulation]) -> Option<Vec<RunSummary>> {
-    group::<F64x8>(model, sims, Kernels::w8())
+unsafe fn group_w8(runs: &[(&Model, &Simulation)]) -> Option<Vec<RunSummary>> {
+    group::<F64x8>(runs, Kernels::w8())
 }
 
 /// The per-lane scalar series of a group, `W × n`, transposed into `n` lane vectors.
@@ -185,20 +188,22 @@ fn finite<T: Real>(x: &[T]) -> bool {
 
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
-fn group<T: Real>(model: &Model, sims: &[&Simulation], kernels: Kernels<T>) -> Option<Vec<RunSummary>> {
-    let n = model.dof();
+fn group<T: Real>(group: &[(&Model, &Simulation)], kernels: LaneKernels<T>) -> Option<Vec<RunSummary>> {
     let w = T::LANES;
-    let runs = sims.len();
+    let runs = group.len();
     debug_assert!(runs >= 1 && runs <= w);
-    // lane k runs sims[k], the spare lanes copies of the last run
-    let lane = |k: usize| sims[k.min(runs - 1)];
-    let first = sims[0];
+    // lane k runs group[k], the spare lanes copies of the last run
+    let lane = |k: usize| group[k.min(runs - 1)].1;
+    let models: Vec<&Model> = group.iter().map(|(m, _)| *m).collect();
+    let model = LaneCoeffs::<T>::new(&models);
+    let n = models[0].dof();
+    let first = group[0].1;
     let samples = first.samples();
     let ticks = first.ticks();
     let dt = first.dt;
     let period = ticks as f64 * dt;
-    let mut ctl = ControllerState::new(|k| &lane(k).controller, model, Data::<T>::for_rnea(model), kernels);
-    let mut plant = Plant::new(model, &first.actuators, kernels);
+    let mut ctl = ControllerState::new(|k| &lane(k).controller, &model, Data::<T>::for_rnea(models[0]), kernels);
+    let mut plant = Plant::new(&model, &first.actuators, kernels);
     // the references, lane by lane
     let (mut r0, mut r1, mut r2) = (Lanes::new(n, w), Lanes::new(n, w), Lanes::new(n, w));
     // sines in every lane (the seed's kind, an excitation's): evaluated across the lanes

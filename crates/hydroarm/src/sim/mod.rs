@@ -39,6 +39,7 @@ pub use reference::{Reference, Sine, Spline};
 pub use batch::{simulate_many, summarise_many, RunSummary, SUMMARY_NAMES};
 pub use vehicle::{Allocation, VehicleControl, VehicleMode, VehicleTrajectory};
 
+use crate::algo::coeffs::Coeffs;
 use crate::algo::terms::torque_terms_after_aba;
 use crate::algo::TERM_NAMES;
 use crate::error::{Error, Result};
@@ -349,11 +350,11 @@ impl Trajectory {
     }
 }
 
-/// The plant `ẏ = f(y)`, `y = [q; q̇]`, under a held drive torque `u`: one state, or a
-/// state per lane ([`lanes`]).
-pub(crate) struct Plant<'a, T: Real = f64> {
-    model: &'a Model,
-    kernels: Kernels<T>,
+/// The plant `ẏ = f(y)`, `y = [q; q̇]`, under a held drive torque `u`: one state of one
+/// model, or a state and a model per lane ([`lanes`]).
+pub(crate) struct Plant<'a, T: Real = f64, C: Coeffs<T> = Model> {
+    model: &'a C,
+    kernels: Kernels<T, C>,
     data: Data<T>,
     actuators: &'a [Actuator],
     armature: Vec<f64>,
@@ -363,13 +364,13 @@ pub(crate) struct Plant<'a, T: Real = f64> {
     parts: Vec<f64>,
 }
 
-impl<'a, T: Real> Plant<'a, T> {
-    fn new(model: &'a Model, actuators: &'a [Actuator], kernels: Kernels<T>) -> Self {
-        let n = model.dof();
+impl<'a, T: Real, C: Coeffs<T>> Plant<'a, T, C> {
+    fn new(model: &'a C, actuators: &'a [Actuator], kernels: Kernels<T, C>) -> Self {
+        let n = model.model().dof();
         Plant {
             model,
             kernels,
-            data: Data::new(model),
+            data: Data::new(model.model()),
             actuators,
             armature: actuators.iter().map(Actuator::armature).collect(),
             u: vec![T::zero(); n],
@@ -379,7 +380,7 @@ impl<'a, T: Real> Plant<'a, T> {
     }
 }
 
-impl<T: Real> Rhs<T> for Plant<'_, T> {
+impl<T: Real, C: Coeffs<T>> Rhs<T> for Plant<'_, T, C> {
     #[inline(always)]
     #[allow(clippy::needless_range_loop)]
     fn eval(&mut self, y: &[T], dy: &mut [T]) {

@@ -225,17 +225,6 @@ impl From<M3<f64>> for Mat3 {
     }
 }
 
-/// `m x` for a constant 3×3 matrix.
-#[inline(always)]
-pub fn mul3_c<T: Real>(m: &Mat3, x: &V3<T>) -> V3<T> {
-    let (a, x) = (m.as_slice(), &x.0);
-    V3([
-        fma(T::splat(a[0]), x[0], fma(T::splat(a[3]), x[1], T::splat(a[6]) * x[2])),
-        fma(T::splat(a[1]), x[0], fma(T::splat(a[4]), x[1], T::splat(a[7]) * x[2])),
-        fma(T::splat(a[2]), x[0], fma(T::splat(a[5]), x[1], T::splat(a[8]) * x[2])),
-    ])
-}
-
 impl<T: Real> S6<T> {
     /// Zero.
     #[inline(always)]
@@ -360,14 +349,22 @@ impl From<&Vec6> for S6<f64> {
 #[inline(always)]
 pub fn mul6_c<T: Real>(m: &Mat6, x: &S6<T>) -> S6<T> {
     let a = m.as_slice();
+    mul6_by(|k| T::splat(a[k]), x)
+}
+
+/// `m x` for the 6×6 matrix whose entries in column-major order are `a(0), …, a(35)` (a
+/// constant in every lane, or a value per lane), as a sum of its columns.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+pub fn mul6_by<T: Real>(a: impl Fn(usize) -> T, x: &S6<T>) -> S6<T> {
     let x = x.to_array();
     let mut out = [T::zero(); 6];
     for i in 0..6 {
-        out[i] = T::splat(a[i]) * x[0];
+        out[i] = a(i) * x[0];
     }
     for j in 1..6 {
         for i in 0..6 {
-            out[i] = fma(T::splat(a[6 * j + i]), x[j], out[i]);
+            out[i] = fma(a(6 * j + i), x[j], out[i]);
         }
     }
     S6::from_array(out)
@@ -377,13 +374,20 @@ pub fn mul6_c<T: Real>(m: &Mat6, x: &S6<T>) -> S6<T> {
 #[inline(always)]
 pub fn mul6_lin_c<T: Real>(m: &Mat6, x: &V3<T>) -> S6<T> {
     let a = m.as_slice();
+    mul6_lin_by(|k| T::splat(a[k]), x)
+}
+
+/// `m [0; x]` for the matrix of [`mul6_by`].
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+pub fn mul6_lin_by<T: Real>(a: impl Fn(usize) -> T, x: &V3<T>) -> S6<T> {
     let mut out = [T::zero(); 6];
     for i in 0..6 {
-        out[i] = T::splat(a[18 + i]) * x.0[0];
+        out[i] = a(18 + i) * x.0[0];
     }
     for j in 1..3 {
         for i in 0..6 {
-            out[i] = fma(T::splat(a[6 * (j + 3) + i]), x.0[j], out[i]);
+            out[i] = fma(a(6 * (j + 3) + i), x.0[j], out[i]);
         }
     }
     S6::from_array(out)
@@ -392,9 +396,15 @@ pub fn mul6_lin_c<T: Real>(m: &Mat6, x: &V3<T>) -> S6<T> {
 /// `I v = [i ω + h × v_l; m v_l - h × ω]` for a constant rigid inertia.
 #[inline(always)]
 pub fn mul_rigid_c<T: Real>(r: &RigidInertia, v: &S6<T>) -> S6<T> {
+    mul_rigid(T::splat(r.m), &V3::splat(&r.h), &M3::splat(&r.i), v)
+}
+
+/// `I v` for the rigid inertia of mass `m`, first moment `h` and rotational inertia `i`
+/// about the frame origin (constants in every lane, or values per lane).
+#[inline(always)]
+pub fn mul_rigid<T: Real>(m: T, h: &V3<T>, i: &M3<T>, v: &S6<T>) -> S6<T> {
     // -h × ω = ω × h
-    let h = V3::splat(&r.h);
-    S6 { w: h.cross_add(&v.v, &mul3_c(&r.i, &v.w)), v: v.w.cross_add(&h, &v.v.scale(T::splat(r.m))) }
+    S6 { w: h.cross_add(&v.v, &i.mul(&v.w)), v: v.w.cross_add(h, &v.v.scale(m)) }
 }
 
 impl<T: Real> Pose<T> {
