@@ -7,6 +7,10 @@ The runs differ in their initial state (the joints started off the reference by 
 ``simulate_batch`` runs them in SIMD lanes, a run per lane, on every core. Each returns its
 summaries (peak and RMS torque, speed, power, work, tracking error per joint).
 
+A second batch is the worked example's study (``docs/sweeps.md``): 1,000 rows, each its own
+Cd (0.8–1.5), Ca (0.8–1.2), payload mass (0–5 kg) and current (0–0.5 m/s), so each its own
+model of one structure; they too run a row per lane, each lane its own coefficients.
+
 - ``ha.simulate``: one call of the seed experiment as ``hydroarm simulate`` makes it (the
   model file's ``[simulation]``: breakdown recorded), and the same without the breakdown.
 - ``mujoco.rollout``: ``benches/lin2010.xml`` (written by ``bench_simulate.py``'s ``mjcf``:
@@ -67,6 +71,18 @@ def main() -> None:
     def batch():
         return ha.simulate_batch(arm, variants, spec={**spec, "record_terms": False})
 
+    # the worked example's rows: their own coefficients, payload and current
+    from hydroarm.parameters import with_parameters
+
+    rows = []
+    for _ in range(N):
+        cd, ca, mass, speed = rng.uniform(0.8, 1.5), rng.uniform(0.8, 1.2), rng.uniform(0.0, 5.0), rng.uniform(0.0, 0.5)
+        rows.append({"arm": with_parameters(arm, {"cd": cd, "ca": ca, "payload.mass": max(mass, 1e-3)}, quiet=True),
+                     "current": [speed, 0.0, 0.0]})
+
+    def study():
+        return ha.simulate_batch(arm, rows, spec={**spec, "record_terms": False})
+
     def one():
         ha.simulate(arm, spec=spec)
 
@@ -104,13 +120,20 @@ def main() -> None:
         peak = np.abs(single.tau).max(axis=0)
         assert np.allclose(sums["tau_peak"][k], peak, rtol=1e-9, atol=1e-12), (k, sums["tau_peak"][k], peak)
 
-    t_b, t_1, t_p, t_mj = [], [], [], []
+    sums = study()
+    for k in (0, N // 2, N - 1):
+        a = rows[k]["arm"]
+        single = ha.simulate(a.with_fluid(a.fluid.with_current(rows[k]["current"])), spec={**spec, "record_terms": False})
+        assert np.allclose(sums["tau_peak"][k], np.abs(single.tau).max(axis=0), rtol=1e-9, atol=1e-12), k
+
+    t_b, t_1, t_p, t_mj, t_s = [], [], [], [], []
     for _ in range(args.repeat):
         t0 = time.perf_counter(); batch(); t_b.append(time.perf_counter() - t0)
+        t0 = time.perf_counter(); study(); t_s.append(time.perf_counter() - t0)
         t0 = time.perf_counter(); one(); t_1.append(time.perf_counter() - t0)
         t0 = time.perf_counter(); one_plain(); t_p.append(time.perf_counter() - t0)
         t0 = time.perf_counter(); mj(); t_mj.append(time.perf_counter() - t0)
-    t_b, t_1, t_p, t_mj = min(t_b), min(t_1), min(t_p), min(t_mj)
+    t_b, t_1, t_p, t_mj, t_s = min(t_b), min(t_1), min(t_p), min(t_mj), min(t_s)
     print(f"machine: {cpu()}; mujoco {mujoco.__version__}; lanes: {ha._core.lane_kind()}")
     print(f"{N} runs of lin2010, 10 s at 1 kHz ({nstep} steps), RK4, sea water, PD + wet feedforward, summaries")
     print(f"  ha.simulate_batch, {N} runs       {t_b:8.3f} s   {t_b / N * 1e3:7.2f} ms per run")
@@ -118,6 +141,8 @@ def main() -> None:
     print(f"  one ha.simulate (no breakdown)  {t_p * 1e3:8.2f} ms   per batch run: {t_b / N / t_p:.3f} of a call")
     print(f"  mujoco.rollout, {N} states, {threads} threads {t_mj:8.3f} s   {t_mj / N * 1e3:7.2f} ms per run")
     print(f"  mujoco.rollout / simulate_batch: {t_mj / t_b:.1f}x")
+    print(f"  the study's {N} rows (own Cd, Ca, payload, current) {t_s:8.3f} s   {t_s / N * 1e3:7.2f} ms per run"
+          f"   {t_s / N / t_1:.3f} of a call")
 
 
 if __name__ == "__main__":

@@ -97,6 +97,31 @@ def test_runs_of_one_arm_in_lanes_equal_the_runs_alone(arm, controller):
             np.testing.assert_allclose(s[name][k], want[name], rtol=1e-12, atol=1e-15, err_msg=f"run {k} {name}")
 
 
+@pytest.mark.parametrize("controller", ["pd_feedforward", "computed_torque"])
+def test_variants_of_one_arm_in_lanes_equal_the_runs_alone(arm, controller):
+    # a design study's rows: each its own Cd, Ca, payload mass, current and density, so each
+    # its own model; they share the arm's structure and so SIMD lanes (13: a full group and a
+    # part one at 4 or 8 lanes), and each summary is the run's alone
+    from hydroarm.parameters import with_parameters
+
+    rng = np.random.default_rng(7)
+    runs, arms = [], []
+    for k in range(13):
+        a = with_parameters(arm, {"cd": rng.uniform(0.8, 1.5), "ca": rng.uniform(0.8, 1.2),
+                                  "payload.mass": rng.uniform(0.5, 5.0)}, quiet=True)
+        fluid = ha.Fluid(density=rng.uniform(1000.0, 1030.0), kinematic_viscosity=1.19e-6,
+                         current=[rng.uniform(0.0, 0.5), rng.uniform(-0.1, 0.1), 0.0])
+        runs.append({"arm": a, "fluid": fluid, "controller": controller})
+        arms.append(a.with_fluid(fluid))
+    s = ha.simulate_batch(arm, runs, duration=0.5)
+    wants = [summary_of(ha.simulate(a, duration=0.5, controller=controller)) for a in arms]
+    for k, want in enumerate(wants):
+        for name in ha.simulation.SUMMARY_NAMES:
+            np.testing.assert_allclose(s[name][k], want[name], rtol=1e-12, atol=1e-15, err_msg=f"run {k} {name}")
+    # (the rows differ: a lane that read another's coefficients would show)
+    assert not np.allclose(wants[0]["tau_peak"], wants[12]["tau_peak"], rtol=1e-3)
+
+
 def test_a_bad_variant_or_a_failed_run_is_named(arm):
     with pytest.raises(ValueError, match=r"run 1: .*dt"):
         ha.simulate_batch(arm, [{}, {"dt": -1.0}], duration=0.1)

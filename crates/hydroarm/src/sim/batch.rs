@@ -111,10 +111,11 @@ pub fn simulate_many(runs: &[(&Model, &Simulation)]) -> Vec<Result<Trajectory>> 
 }
 
 /// [`simulate_many`] keeping each run's [`RunSummary`] only, accumulated as the run goes
-/// (memory does not grow with the runs' length). Consecutive runs of one arm that differ
-/// only in their reference, gains and initial state run together in SIMD lanes, a run per
-/// lane ([`super::lanes`]); the others one at a time, without the torque breakdown (a
-/// summary does not need it).
+/// (memory does not grow with the runs' length). Consecutive runs of one arm's structure —
+/// each its own coefficients, payload, fluid, current, reference, gains and initial state,
+/// the same loop ([`super::lanes`] says what must match) — run together in SIMD lanes, a
+/// run per lane; the others one at a time, without the torque breakdown (a summary does
+/// not need it).
 pub fn summarise_many(runs: &[(&Model, &Simulation)]) -> Vec<Result<RunSummary>> {
     // groups of consecutive runs that can share lanes, up to the lane width
     let w = lanes::width();
