@@ -4,12 +4,13 @@
 //! arm in a design study, each lane its own coefficients, payload, fluid and current, over
 //! one structure).
 //!
-//! The tree — joints, parents, which bodies are wet, the cylinders' kinds and the lumped
-//! bodies' damping — is always [`Coeffs::model`]'s, shared by every lane.
+//! The tree — joints, parents, which bodies are wet, the cylinders' kinds, the lumped bodies'
+//! cross terms — is always [`Coeffs::model`]'s, shared by every lane.
 
 use super::forces::{base_current, drag_stage};
 use crate::hydro::drag::{fixed_cd_drag, CylLanes};
-use crate::hydro::{cylinder_drag_t, lumped_damping_t, Cylinder, DragCoefficient, Fluid, LumpedDamping};
+use crate::hydro::lumped::LumpedLanes;
+use crate::hydro::{cylinder_drag_t, lumped_damping_t, Cylinder, DragCoefficient, Fluid};
 use crate::model::{BodyDynamics, Model};
 use crate::simd::{Pair, Real};
 use crate::spatial::{mul6_by, mul6_c, mul6_lin_by, mul6_lin_c, mul_rigid, mul_rigid_c, Mat6, Sym6, M3, S6, V3};
@@ -175,8 +176,8 @@ pub(crate) struct LaneBody<T: Real> {
     added: [T; 36],
     neg_net: (T, V3<T>),
     cylinders: Vec<LaneCylinder<T>>,
-    /// The lumped bodies' damping (the same in every lane).
-    damping: Vec<LumpedDamping>,
+    /// The lumped bodies' damping.
+    damping: Vec<LumpedLanes<T>>,
     /// Whether the arm is in a fluid.
     fluid: bool,
 }
@@ -218,7 +219,7 @@ impl<T: Real> BodyCoeffs<T> for &LaneBody<T> {
                 p = minus(p, c.drag(vr));
             }
             for d in &self.damping {
-                p = minus(p, lumped_damping_t(d, vr));
+                p = minus(p, d.wrench(vr));
             }
         }
         p
@@ -291,7 +292,9 @@ impl<T: Real> LaneCoeffs<T> {
                     added: mat6_lanes(ms, |m| &m.bodies[i].added),
                     neg_net: (per_lane(ms, |m| -m.bodies[i].net.0), v3(&|m| m.bodies[i].net.1.into())),
                     cylinders: (0..first.links[i].cylinders.len()).map(|c| cylinder(i, c)).collect(),
-                    damping: first.bodies[i].damping.clone(),
+                    damping: (0..first.bodies[i].damping.len())
+                        .map(|d| LumpedLanes::from_lanes(|k| &ms[k].bodies[i].damping[d]))
+                        .collect(),
                     fluid,
                 }
             })
@@ -317,10 +320,12 @@ impl<T: Real> LaneCoeffs<T> {
 
     /// Whether two models share the structure a lane group needs: the same fixed-base tree
     /// (joints, parents), the same bodies wet, each body the same number of cylinders of the
-    /// same kinds and the same lumped bodies, a fluid (and a current) in both or neither;
-    /// and where a cylinder's `Cd` follows the Reynolds number, that cylinder and the fluid
-    /// the same. Masses, inertias, payloads, the cylinders' geometry, `Cd`, `Ca` and `Cf`,
-    /// the fluid's density, the current and gravity may differ.
+    /// same kinds and as many lumped bodies with the same cross terms
+    /// ([`LumpedLanes::share`]), a fluid (and a current) in both or neither; and where a
+    /// cylinder's `Cd` follows the Reynolds number, that cylinder and the fluid the same.
+    /// Masses, inertias, payloads, the cylinders' geometry, `Cd`, `Ca` and `Cf`, the lumped
+    /// bodies' placements, added mass and damping, the fluid's density, the current and
+    /// gravity may differ.
     pub fn share(a: &Model, b: &Model) -> bool {
         if std::ptr::eq(a, b) || a == b {
             return true;
@@ -333,7 +338,11 @@ impl<T: Real> LaneCoeffs<T> {
             && a.chain == b.chain
             && a.fluid.is_some() == b.fluid.is_some()
             && base_current(a).is_some() == base_current(b).is_some()
-            && a.bodies.iter().zip(&b.bodies).all(|(x, y)| x.wet == y.wet && x.damping == y.damping)
+            && a.bodies.iter().zip(&b.bodies).all(|(x, y)| {
+                x.wet == y.wet
+                    && x.damping.len() == y.damping.len()
+                    && x.damping.iter().zip(&y.damping).all(|(p, q)| LumpedLanes::<f64>::share(p, q))
+            })
             && a.links.iter().zip(&b.links).all(|(x, y)| {
                 x.cylinders.len() == y.cylinders.len()
                     && x.cylinders.iter().zip(&y.cylinders).all(|(p, q)| {
@@ -378,7 +387,7 @@ impl<T: Real> Coeffs<T> for LaneCoeffs<T> {
         }
         for (i, body) in self.bodies.iter().enumerate() {
             for d in &body.damping {
-                drag[i] += lumped_damping_t(d, &vr[i]);
+                drag[i] += d.wrench(&vr[i]);
             }
         }
     }

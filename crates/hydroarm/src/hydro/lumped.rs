@@ -16,7 +16,7 @@
 //! its own axes, Fossen's order (see `docs/hydrodynamics.md`).
 
 use crate::simd::Real;
-use crate::spatial::{mul6_c, skew, Mat3, Mat6, Pose, S6};
+use crate::spatial::{mul6_by, skew, Mat3, Mat6, Pose, S6};
 
 /// A quadratic damping term between axes, Fossen's order (0-based): the force on axis `i`
 /// is `-c · g(n_k) · n_j`, with `g(x) = |x|` (`abs`) or `x` — gz-sim's `<xUabsV>` and `<xUV>`.
@@ -116,19 +116,94 @@ pub struct LumpedDamping {
 /// body's velocity relative to the fluid `vr`: `-Xᵀ (D n + Q |n| ∘ n)`, `n = X v_r`.
 #[inline(always)]
 pub fn lumped_damping_t<T: Real>(d: &LumpedDamping, vr: &S6<T>) -> S6<T> {
-    let n = mul6_c(&d.x, vr);
-    let mut f = if d.has_linear { mul6_c(&d.linear, &n) } else { S6::zero() }.to_array();
+    let (x, xt, linear) = (d.x.as_slice(), d.xt.as_slice(), d.linear.as_slice());
+    damping_wrench(
+        (|k| T::splat(x[k]), |k| T::splat(xt[k])),
+        d.has_linear.then_some(|k| T::splat(linear[k])),
+        |k| (d.quadratic[k] != 0.0).then(|| T::splat(d.quadratic[k])),
+        d.cross.iter().map(|&(ijk, c, abs)| (ijk, T::splat(c), abs)),
+        vr,
+    )
+}
+
+/// `-Xᵀ (D n + Q |n| ∘ n + cross terms)`, `n = X v_r`, from the matrices' entries
+/// (column-major: `X`, `Xᵀ`, and `D` where there is one), each axis's quadratic coefficient
+/// (`None`: nil) and the cross terms `([i, j, k], c, abs)`: one lumped body's constants in
+/// every lane, or a value per lane.
+#[inline(always)]
+fn damping_wrench<T: Real>(
+    (x, xt): (impl Fn(usize) -> T, impl Fn(usize) -> T),
+    linear: Option<impl Fn(usize) -> T>,
+    quadratic: impl Fn(usize) -> Option<T>,
+    cross: impl Iterator<Item = ([usize; 3], T, bool)>,
+    vr: &S6<T>,
+) -> S6<T> {
+    let n = mul6_by(x, vr);
+    let mut f = match linear {
+        Some(d) => mul6_by(d, &n),
+        None => S6::zero(),
+    }
+    .to_array();
     let n = n.to_array();
     for k in 0..6 {
-        if d.quadratic[k] != 0.0 {
-            f[k] = (T::splat(d.quadratic[k]) * n[k].abs()).mul_add(n[k], f[k]);
+        if let Some(q) = quadratic(k) {
+            f[k] = (q * n[k].abs()).mul_add(n[k], f[k]);
         }
     }
-    for &([i, j, k], c, abs) in &d.cross {
+    for ([i, j, k], c, abs) in cross {
         let g = if abs { n[k].abs() } else { n[k] };
-        f[i] = (T::splat(c) * g).mul_add(n[j], f[i]);
+        f[i] = (c * g).mul_add(n[j], f[i]);
     }
-    -mul6_c(&d.xt, &S6::from_array(f))
+    -mul6_by(xt, &S6::from_array(f))
+}
+
+/// A lumped body's damping with a value per lane (a design study's variants of one arm):
+/// the lanes' transforms, linear and quadratic coefficients and cross terms' coefficients,
+/// over the same pattern ([`LumpedLanes::share`]).
+#[derive(Clone, Debug)]
+pub(crate) struct LumpedLanes<T: Real> {
+    x: [T; 36],
+    xt: [T; 36],
+    /// `D`, where some lane has one.
+    linear: Option<[T; 36]>,
+    /// Each axis's `Q`, where some lane has one.
+    quadratic: [Option<T>; 6],
+    cross: Vec<([usize; 3], T, bool)>,
+}
+
+impl<T: Real> LumpedLanes<T> {
+    /// Lane `k` the damping `lane(k)`; all of one pattern.
+    pub fn from_lanes<'d>(lane: impl Fn(usize) -> &'d LumpedDamping) -> Self {
+        let mat = |f: fn(&LumpedDamping) -> &Mat6| -> [T; 36] { std::array::from_fn(|e| T::from_fn(|k| f(lane(k)).as_slice()[e])) };
+        let first = lane(0);
+        LumpedLanes {
+            x: mat(|d| &d.x),
+            xt: mat(|d| &d.xt),
+            linear: (0..T::LANES).any(|k| lane(k).has_linear).then(|| mat(|d| &d.linear)),
+            quadratic: std::array::from_fn(|a| {
+                (0..T::LANES).any(|k| lane(k).quadratic[a] != 0.0).then(|| T::from_fn(|k| lane(k).quadratic[a]))
+            }),
+            cross: (0..first.cross.len()).map(|c| (first.cross[c].0, T::from_fn(|k| lane(k).cross[c].1), first.cross[c].2)).collect(),
+        }
+    }
+
+    /// Whether two lumped bodies' damping can share lanes: the same cross terms (axes and
+    /// kinds; their coefficients may differ).
+    pub fn share(a: &LumpedDamping, b: &LumpedDamping) -> bool {
+        a.cross.len() == b.cross.len() && a.cross.iter().zip(&b.cross).all(|(p, q)| p.0 == q.0 && p.2 == q.2)
+    }
+
+    /// The damping wrench, as [`lumped_damping_t`], lane by lane.
+    #[inline(always)]
+    pub fn wrench(&self, vr: &S6<T>) -> S6<T> {
+        damping_wrench(
+            (|k| self.x[k], |k| self.xt[k]),
+            self.linear.as_ref().map(|d| |k: usize| d[k]),
+            |k| self.quadratic[k],
+            self.cross.iter().copied(),
+            vr,
+        )
+    }
 }
 
 #[cfg(test)]

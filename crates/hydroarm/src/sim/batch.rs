@@ -210,20 +210,24 @@ mod tests {
         assert_eq!(sums[3].as_ref().unwrap().tau_peak[1], peak);
     }
 
-    /// The largest difference between two summaries, relative to the larger figure of each
-    /// field and joint; the tracking errors' relative to 1 rad where they are smaller (an
-    /// error of 1e-7 rad is the difference of two angles near 1 rad, whose last bits, 1e-16,
-    /// it cannot resolve: its own relative difference would be 1e-9 for an ulp of `q`).
+    /// The largest difference between two summaries, field by field relative to the field's
+    /// largest figure over the joints (norm-wise, as a vector's relative error is taken), a
+    /// tracking error relative to 1 rad where it is smaller. A joint's own figure can be the
+    /// small difference of large numbers: an error of 1e-7 rad is the difference of two
+    /// angles near 1 rad, whose last bits (1e-16) it cannot resolve, and a wrist that carries
+    /// 1e-8 N m of a 0.4 N m arm is the sum of terms many times its size, whose last bits are
+    /// its. (A lane reading another lane's coefficients shows at 1e-3 of the largest.)
     fn differ(a: &RunSummary, b: &RunSummary) -> f64 {
-        a.fields()
-            .iter()
-            .zip(b.fields())
-            .zip(SUMMARY_NAMES)
-            .flat_map(|((x, y), name)| {
-                let floor = if name.starts_with("error") { 1.0 } else { 1e-300 };
-                x.iter().zip(y).map(move |(p, q)| (p - q).abs() / p.abs().max(q.abs()).max(floor))
-            })
-            .fold(0.0, f64::max)
+        let (fa, fb) = (a.fields(), b.fields());
+        let mut worst = 0.0f64;
+        for (f, name) in SUMMARY_NAMES.iter().enumerate() {
+            let scale = fa[f].iter().chain(fb[f]).fold(0.0f64, |m, x| m.max(x.abs()));
+            let floor = if name.starts_with("error") { scale.max(1.0) } else { scale };
+            for (p, q) in fa[f].iter().zip(fb[f]) {
+                worst = worst.max((p - q).abs() / floor.max(1e-300));
+            }
+        }
+        worst
     }
 
     #[test]
@@ -353,6 +357,67 @@ mod tests {
     }
 
     #[test]
+    fn lanes_of_lumped_bodies_with_their_own_damping_equal_their_runs_one_at_a_time() {
+        // the Alpha 5's lumped bodies (Kolano's per-axis drag): each variant its own
+        // quadratic damping, added mass, a linear damping in some and not in others, and a
+        // current
+        let arm = crate::io::load_builtin("alpha5").unwrap();
+        let n = arm.dof();
+        let models: Vec<Model> = (0..11)
+            .map(|k| {
+                let x = k as f64;
+                let mut m = arm.clone();
+                for link in &mut m.links {
+                    for l in &mut link.lumped {
+                        l.quadratic = l.quadratic.map(|q| q * (0.5 + 0.15 * x));
+                        l.added_mass *= 0.8 + 0.05 * x;
+                        if k % 2 == 1 {
+                            // (surge, sway and heave: a rotational damping on the wrist's
+                            // 1e-5 kg m² would be stiff at this step)
+                            let d = 0.2 * x;
+                            l.linear = crate::spatial::Mat6::from_diagonal(&crate::spatial::Vec6::new(d, d, d, 0.0, 0.0, 0.0));
+                        }
+                    }
+                }
+                let mut fluid = m.fluid.unwrap();
+                fluid.current = crate::spatial::Vec3::new(0.05 * x + 0.01, 0.02, 0.0);
+                m.with_fluid(Some(fluid))
+            })
+            .collect();
+        // gains of a 2 Hz bandwidth on each joint's inertia (the wrist's is 1e-5 kg m²)
+        let mut data = crate::algo::Data::new(&arm);
+        let m = crate::algo::mass_matrix(&arm, &mut data, &vec![0.3; n]).unwrap();
+        let w = std::f64::consts::TAU * 2.0;
+        let kp: Vec<f64> = (0..n).map(|i| m[(i, i)] * w * w).collect();
+        let kd: Vec<f64> = (0..n).map(|i| m[(i, i)] * 1.8 * w).collect();
+        let sims: Vec<Simulation> = (0..11)
+            .map(|k| {
+                let reference = Reference::sine(&vec![0.2 + 0.02 * k as f64; n], &vec![0.5; n], &vec![0.0; n], &vec![0.1; n]);
+                let controller =
+                    Controller { law: Law::PdFeedforward, model: ModelChoice::Wet, kp: kp.clone(), kd: kd.clone(), ki: vec![0.0; n], period: 1e-3 };
+                let mut s = Simulation::new(reference, controller, n, 0.5, 1e-3);
+                s.record_terms = false;
+                s
+            })
+            .collect();
+        let runs: Vec<(&Model, &Simulation)> = models.iter().zip(&sims).collect();
+        assert!(runs.windows(2).all(|w| lanes::compatible(w[0], w[1])));
+        let singles: Vec<RunSummary> = runs.iter().map(|(m, s)| RunSummary::of(&simulate(m, s, None).unwrap())).collect();
+        let mut worst = 0.0f64;
+        for width in Width::supported().into_iter().filter(|w| w.lanes() > 1) {
+            for (g, group) in runs.chunks(width.lanes()).enumerate() {
+                for (j, sum) in lanes::summarise_group_at(width, group).expect("no lane stops").iter().enumerate() {
+                    let d = differ(sum, &singles[g * width.lanes() + j]);
+                    assert!(d < 1e-12, "{width:?} run {}: {d:e}\n{sum:?}\n{:?}", g * width.lanes() + j, singles[g * width.lanes() + j]);
+                    worst = worst.max(d);
+                }
+            }
+        }
+        assert!(differ(&singles[0], &singles[10]) > 1e-3);
+        eprintln!("lumped bodies: lanes of their own damping against single runs, largest relative difference {worst:e}");
+    }
+
+    #[test]
     fn lanes_share_a_structure_not_a_different_tree_fluid_or_current() {
         let arm = crate::io::load_builtin("lin2010").unwrap();
         let s = run_of(&arm, 0.2);
@@ -376,6 +441,18 @@ mod tests {
         let dnv = dnv.with_fluid(dnv.fluid);
         assert!(!share(&dnv, &arm));
         assert!(share(&dnv, &dnv.clone()));
+        // lumped bodies: their damping may differ, not their cross terms
+        let alpha = crate::io::load_builtin("alpha5").unwrap();
+        let i = alpha.links.iter().position(|l| !l.lumped.is_empty()).unwrap();
+        let mut cross = alpha.clone();
+        cross.links[i].lumped[0].cross.push(crate::hydro::CrossTerm { i: 0, j: 1, k: 5, c: 1.0, abs: true });
+        let cross = cross.with_fluid(cross.fluid);
+        let s4 = Simulation::new(Reference::sine(&[0.1; 4], &[0.5; 4], &[0.0; 4], &[0.0; 4]), Controller { kp: vec![1.0; 4], kd: vec![0.1; 4], ki: vec![0.0; 4], ..s.controller.clone() }, 4, 0.5, 1e-3);
+        assert!(!lanes::compatible((&cross, &s4), (&alpha, &s4)));
+        let mut more = alpha.clone();
+        more.links[i].lumped[0].quadratic[0] *= 3.0;
+        let more = more.with_fluid(more.fluid);
+        assert!(lanes::compatible((&more, &s4), (&alpha, &s4)));
     }
 
     #[test]
