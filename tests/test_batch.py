@@ -122,6 +122,28 @@ def test_variants_of_one_arm_in_lanes_equal_the_runs_alone(arm, controller):
     assert not np.allclose(wants[0]["tau_peak"], wants[12]["tau_peak"], rtol=1e-3)
 
 
+def test_variants_of_lumped_bodies_in_lanes_equal_the_runs_alone():
+    # the Alpha 5's lumped bodies (Kolano's per-axis drag), each row its own quadratic
+    # damping and added mass, as a sweep writes them: its rows share lanes
+    from hydroarm.parameters import with_parameters
+
+    alpha = ha.load("alpha5")
+    rng = np.random.default_rng(11)
+    arms = [with_parameters(alpha, {"r5m_upper_arm_link.lumped1.quadratic_damping.v": rng.uniform(0.8, 2.4),
+                                    "r5m_forearm_link.lumped1.quadratic_damping.u": rng.uniform(0.1, 0.5),
+                                    "r5m_upper_arm_link.lumped1.added_mass.w": rng.uniform(0.1, 0.3)}, quiet=True)
+            for _ in range(9)]
+    s = ha.simulate_batch(alpha, [{"arm": a} for a in arms], duration=0.5)
+    wants = [summary_of(ha.simulate(a, duration=0.5)) for a in arms]
+    for k, want in enumerate(wants):
+        for name in ha.simulation.SUMMARY_NAMES:
+            # (each field to its largest figure over the joints: the jaw's are the sums of far
+            # larger terms)
+            scale = max(np.abs(want[name]).max(), 1.0 if name.startswith("error") else 0.0)
+            np.testing.assert_allclose(s[name][k], want[name], rtol=0, atol=1e-12 * scale, err_msg=f"run {k} {name}")
+    assert not np.allclose(wants[0]["tau_peak"], wants[8]["tau_peak"], rtol=1e-4)
+
+
 def test_a_bad_variant_or_a_failed_run_is_named(arm):
     with pytest.raises(ValueError, match=r"run 1: .*dt"):
         ha.simulate_batch(arm, [{}, {"dt": -1.0}], duration=0.1)
