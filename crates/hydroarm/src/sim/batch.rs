@@ -230,6 +230,46 @@ mod tests {
         worst
     }
 
+    /// Run `k` of a group under `law` with `choice` of model: its own reference (and, for
+    /// computed torque and PID, the law's gains), no breakdown.
+    fn law_run(arm: &Model, k: usize, law: Law, choice: ModelChoice) -> Simulation {
+        let mut s = run_of(arm, 0.1 + 0.05 * k as f64);
+        s.controller.law = law;
+        s.controller.model = choice;
+        if law == Law::ComputedTorque {
+            s.controller.kp = vec![100.0; 3];
+            s.controller.kd = vec![20.0; 3];
+        }
+        if law == Law::Pid {
+            s.controller.ki = vec![10.0, 1.0, 0.1];
+        }
+        s.record_terms = false;
+        s
+    }
+
+    /// The largest [`differ`]ence from their runs alone (`singles`) of the runs through
+    /// `summarise_many` and in lane groups at every width this CPU runs (groups and a part
+    /// group), each below 1e-12.
+    fn batch_against(runs: &[(&Model, &Simulation)], singles: &[RunSummary], what: &str) -> f64 {
+        let mut worst = 0.0f64;
+        let mut check = |k: usize, got: &RunSummary, how: &str| {
+            let d = differ(got, &singles[k]);
+            assert!(d < 1e-12, "{what} run {k} ({how}): {d:e}\n{got:?}\n{:?}", singles[k]);
+            worst = worst.max(d);
+        };
+        for (k, got) in summarise_many(runs).iter().enumerate() {
+            check(k, got.as_ref().unwrap(), "summarise_many");
+        }
+        for width in Width::supported().into_iter().filter(|w| w.lanes() > 1) {
+            for (g, group) in runs.chunks(width.lanes()).enumerate() {
+                for (j, sum) in lanes::summarise_group_at(width, group).expect("no lane stops").iter().enumerate() {
+                    check(g * width.lanes() + j, sum, &format!("{width:?}"));
+                }
+            }
+        }
+        worst
+    }
+
     #[test]
     fn runs_in_lanes_equal_the_runs_one_at_a_time() {
         // eleven runs of one arm (a group and a part group at any width): their own
@@ -241,44 +281,16 @@ mod tests {
         for (law, choice) in [(Law::PdFeedforward, ModelChoice::Wet), (Law::ComputedTorque, ModelChoice::Dry), (Law::Pid, ModelChoice::Wet)] {
             let sims: Vec<Simulation> = (0..11)
                 .map(|k| {
-                    let mut s = run_of(&arm, 0.1 + 0.05 * k as f64);
-                    s.controller.law = law;
-                    s.controller.model = choice;
-                    if law == Law::ComputedTorque {
-                        s.controller.kp = vec![100.0; 3];
-                        s.controller.kd = vec![20.0; 3];
-                    }
-                    if law == Law::Pid {
-                        s.controller.ki = vec![10.0, 1.0, 0.1];
-                    }
+                    let mut s = law_run(&arm, k, law, choice);
                     s.controller.kp[0] *= 1.0 + 0.1 * k as f64;
                     s.initial = Some((vec![0.01 * k as f64, 0.1, -0.02], vec![0.0, 0.05 * k as f64, 0.0]));
                     s.actuators = vec![crate::sim::Actuator { viscous: 0.3, coulomb: 0.02, torque_limit: 60.0, ..crate::sim::Actuator::IDEAL }; 3];
-                    s.record_terms = false;
                     s
                 })
                 .collect();
             let runs: Vec<(&Model, &Simulation)> = sims.iter().map(|s| (&arm, s)).collect();
             let singles: Vec<RunSummary> = sims.iter().map(|s| RunSummary::of(&simulate(&arm, s, None).unwrap())).collect();
-            let many = summarise_many(&runs);
-            let check = |k: usize, got: &RunSummary, how: &str| {
-                let d = differ(got, &singles[k]);
-                assert!(d < 1e-12, "{law:?} run {k} ({how}): {d:e}\n{got:?}\n{:?}", singles[k]);
-                d
-            };
-            let mut worst = 0.0f64;
-            for (k, got) in many.iter().enumerate() {
-                worst = worst.max(check(k, got.as_ref().unwrap(), "summarise_many"));
-            }
-            // every width this CPU runs, groups and a part group
-            for width in Width::supported().into_iter().filter(|w| w.lanes() > 1) {
-                for (g, group) in runs.chunks(width.lanes()).enumerate() {
-                    let got = lanes::summarise_group_at(width, group).expect("no lane stops");
-                    for (j, sum) in got.iter().enumerate() {
-                        worst = worst.max(check(g * width.lanes() + j, sum, &format!("{width:?}")));
-                    }
-                }
-            }
+            let worst = batch_against(&runs, &singles, &format!("{law:?}"));
             eprintln!("{law:?}: lanes against single runs, largest relative difference {worst:e}");
         }
     }
@@ -317,39 +329,10 @@ mod tests {
         let models: Vec<Model> = (0..11).map(|k| variant(&arm, k)).collect();
         assert!(models.windows(2).all(|w| w[0] != w[1] && lanes::compatible((&w[0], &run_of(&arm, 0.1)), (&w[1], &run_of(&arm, 0.1)))));
         for (law, choice) in [(Law::PdFeedforward, ModelChoice::Wet), (Law::ComputedTorque, ModelChoice::Dry), (Law::Pid, ModelChoice::Wet)] {
-            let sims: Vec<Simulation> = (0..11)
-                .map(|k| {
-                    let mut s = run_of(&arm, 0.1 + 0.05 * k as f64);
-                    s.controller.law = law;
-                    s.controller.model = choice;
-                    if law == Law::ComputedTorque {
-                        s.controller.kp = vec![100.0; 3];
-                        s.controller.kd = vec![20.0; 3];
-                    }
-                    if law == Law::Pid {
-                        s.controller.ki = vec![10.0, 1.0, 0.1];
-                    }
-                    s.record_terms = false;
-                    s
-                })
-                .collect();
+            let sims: Vec<Simulation> = (0..11).map(|k| law_run(&arm, k, law, choice)).collect();
             let runs: Vec<(&Model, &Simulation)> = models.iter().zip(&sims).collect();
             let singles: Vec<RunSummary> = runs.iter().map(|(m, s)| RunSummary::of(&simulate(m, s, None).unwrap())).collect();
-            let mut worst = 0.0f64;
-            for (k, got) in summarise_many(&runs).iter().enumerate() {
-                worst = worst.max(differ(got.as_ref().unwrap(), &singles[k]));
-            }
-            for width in Width::supported().into_iter().filter(|w| w.lanes() > 1) {
-                for (g, group) in runs.chunks(width.lanes()).enumerate() {
-                    let got = lanes::summarise_group_at(width, group).expect("no lane stops");
-                    for (j, sum) in got.iter().enumerate() {
-                        let d = differ(sum, &singles[g * width.lanes() + j]);
-                        assert!(d < 1e-12, "{law:?} {width:?} run {}: {d:e}\n{sum:?}\n{:?}", g * width.lanes() + j, singles[g * width.lanes() + j]);
-                        worst = worst.max(d);
-                    }
-                }
-            }
-            assert!(worst < 1e-12, "{law:?}: {worst:e}");
+            let worst = batch_against(&runs, &singles, &format!("{law:?}"));
             // (the variants differ: a lane that read another's coefficients would show)
             assert!(differ(&singles[0], &singles[10]) > 1e-3);
             eprintln!("{law:?}: lanes of their own models against single runs, largest relative difference {worst:e}");
@@ -403,16 +386,7 @@ mod tests {
         let runs: Vec<(&Model, &Simulation)> = models.iter().zip(&sims).collect();
         assert!(runs.windows(2).all(|w| lanes::compatible(w[0], w[1])));
         let singles: Vec<RunSummary> = runs.iter().map(|(m, s)| RunSummary::of(&simulate(m, s, None).unwrap())).collect();
-        let mut worst = 0.0f64;
-        for width in Width::supported().into_iter().filter(|w| w.lanes() > 1) {
-            for (g, group) in runs.chunks(width.lanes()).enumerate() {
-                for (j, sum) in lanes::summarise_group_at(width, group).expect("no lane stops").iter().enumerate() {
-                    let d = differ(sum, &singles[g * width.lanes() + j]);
-                    assert!(d < 1e-12, "{width:?} run {}: {d:e}\n{sum:?}\n{:?}", g * width.lanes() + j, singles[g * width.lanes() + j]);
-                    worst = worst.max(d);
-                }
-            }
-        }
+        let worst = batch_against(&runs, &singles, "lumped");
         assert!(differ(&singles[0], &singles[10]) > 1e-3);
         eprintln!("lumped bodies: lanes of their own damping against single runs, largest relative difference {worst:e}");
     }
