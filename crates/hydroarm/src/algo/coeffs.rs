@@ -322,7 +322,8 @@ impl<T: Real> LaneCoeffs<T> {
     /// (joints, parents), the same bodies wet, each body the same number of cylinders of the
     /// same kinds and as many lumped bodies with the same cross terms
     /// ([`LumpedLanes::share`]), a fluid (and a current) in both or neither; and where a
-    /// cylinder's `Cd` follows the Reynolds number, that cylinder and the fluid the same.
+    /// cylinder's `Cd` follows the Reynolds number, that cylinder and the fluid's density and
+    /// viscosity the same.
     /// Masses, inertias, payloads, the cylinders' geometry, `Cd`, `Ca` and `Cf`, the lumped
     /// bodies' placements, added mass and damping, the fluid's density, the current and
     /// gravity may differ.
@@ -331,6 +332,8 @@ impl<T: Real> LaneCoeffs<T> {
             return true;
         }
         let reynolds = |c: &Cylinder| matches!(c.cd, DragCoefficient::Dnv);
+        // (what such a cylinder's Cd reads of the fluid; the current enters through v_r)
+        let viscous = |m: &Model| m.fluid.map(|f| (f.density, f.kinematic_viscosity));
         a.vehicle.is_none()
             && b.vehicle.is_none()
             && a.joints == b.joints
@@ -346,7 +349,7 @@ impl<T: Real> LaneCoeffs<T> {
             && a.links.iter().zip(&b.links).all(|(x, y)| {
                 x.cylinders.len() == y.cylinders.len()
                     && x.cylinders.iter().zip(&y.cylinders).all(|(p, q)| {
-                        reynolds(p) == reynolds(q) && (!reynolds(p) || (p == q && a.fluid == b.fluid))
+                        reynolds(p) == reynolds(q) && (!reynolds(p) || (p == q && viscous(a) == viscous(b)))
                     })
             })
     }

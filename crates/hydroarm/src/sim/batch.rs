@@ -415,6 +415,21 @@ mod tests {
         let dnv = dnv.with_fluid(dnv.fluid);
         assert!(!share(&dnv, &arm));
         assert!(share(&dnv, &dnv.clone()));
+        // (its Cd reads the density and viscosity, not the current)
+        let flowing = |m: &Model, u: f64| {
+            let mut f = m.fluid.unwrap();
+            f.current = crate::spatial::Vec3::new(u, 0.0, 0.0);
+            m.with_fluid(Some(f))
+        };
+        assert!(share(&flowing(&dnv, 0.1), &flowing(&dnv, 0.3)));
+        let currents: Vec<Model> = (0..5).map(|k| flowing(&dnv, 0.1 * (k + 1) as f64)).collect();
+        let sims: Vec<Simulation> = (0..5).map(|k| law_run(&arm, k, Law::PdFeedforward, ModelChoice::Wet)).collect();
+        let runs: Vec<(&Model, &Simulation)> = currents.iter().zip(&sims).collect();
+        let singles: Vec<RunSummary> = runs.iter().map(|(m, s)| RunSummary::of(&simulate(m, s, None).unwrap())).collect();
+        batch_against(&runs, &singles, "Cd from Re");
+        let mut denser = flowing(&dnv, 0.1).fluid.unwrap();
+        denser.density += 10.0;
+        assert!(!share(&flowing(&dnv, 0.1), &dnv.with_fluid(Some(denser))));
         // lumped bodies: their damping may differ, not their cross terms
         let alpha = crate::io::load_builtin("alpha5").unwrap();
         let i = alpha.links.iter().position(|l| !l.lumped.is_empty()).unwrap();
