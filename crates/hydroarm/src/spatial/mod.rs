@@ -225,6 +225,12 @@ impl From<M3<f64>> for Mat3 {
     }
 }
 
+/// `m x` for a constant 3×3 matrix.
+#[inline(always)]
+pub fn mul3_c<T: Real>(m: &Mat3, x: &V3<T>) -> V3<T> {
+    M3::splat(m).mul(x)
+}
+
 impl<T: Real> S6<T> {
     /// Zero.
     #[inline(always)]
