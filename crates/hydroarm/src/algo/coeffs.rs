@@ -8,7 +8,7 @@
 //! cross terms — is always [`Coeffs::model`]'s, shared by every lane.
 
 use super::forces::{base_current, drag_stage};
-use crate::hydro::drag::{fixed_cd_drag, CylLanes};
+use crate::hydro::drag::{add_pair_drag, fixed_cd_drag, CylLanes};
 use crate::hydro::lumped::LumpedLanes;
 use crate::hydro::{cylinder_drag_t, lumped_damping_t, Cylinder, DragCoefficient, Fluid};
 use crate::model::{BodyDynamics, Model};
@@ -261,6 +261,7 @@ impl<T: Real> LaneCoeffs<T> {
         let models: Vec<Model> = (0..T::LANES).map(|k| models[k.min(models.len() - 1)].clone()).collect();
         let ms = &models[..];
         let v3 = |f: &dyn Fn(&Model) -> [f64; 3]| V3(std::array::from_fn(|c| per_lane::<T>(ms, |m| f(m)[c])));
+        let m3 = |f: &dyn Fn(&Model) -> M3<f64>| M3(std::array::from_fn(|j| std::array::from_fn(|r| per_lane::<T>(ms, |m| f(m).0[j][r]))));
         let first = &ms[0];
         let fluid = first.fluid.is_some();
         let current = base_current(first).map(|_| v3(&|m| m.fluid.map_or([0.0; 3], |f| f.current.into())));
@@ -280,15 +281,16 @@ impl<T: Real> LaneCoeffs<T> {
         };
         let bodies = (0..first.dof())
             .map(|i| {
-                let sym = |f: fn(&Sym6<f64>) -> &M3<f64>| {
-                    M3(std::array::from_fn(|j| std::array::from_fn(|r| per_lane::<T>(ms, |m| f(&m.bodies[i].inertia_sym).0[j][r]))))
-                };
-                let rigid_i = M3(std::array::from_fn(|j| std::array::from_fn(|r| per_lane::<T>(ms, |m| m.bodies[i].rigid_body.i[(r, j)]))));
+                let sym = |f: fn(&Sym6<f64>) -> M3<f64>| m3(&|m| f(&m.bodies[i].inertia_sym));
                 LaneBody {
                     wet: first.bodies[i].wet,
-                    inertia_sym: Sym6 { a: sym(|s| &s.a), b: sym(|s| &s.b), c: sym(|s| &s.c) },
+                    inertia_sym: Sym6 { a: sym(|s| s.a), b: sym(|s| s.b), c: sym(|s| s.c) },
                     inertia: mat6_lanes(ms, |m| &m.bodies[i].inertia),
-                    rigid: (per_lane(ms, |m| m.bodies[i].rigid_body.m), v3(&|m| m.bodies[i].rigid_body.h.into()), rigid_i),
+                    rigid: (
+                        per_lane(ms, |m| m.bodies[i].rigid_body.m),
+                        v3(&|m| m.bodies[i].rigid_body.h.into()),
+                        m3(&|m| M3::from(m.bodies[i].rigid_body.i)),
+                    ),
                     added: mat6_lanes(ms, |m| &m.bodies[i].added),
                     neg_net: (per_lane(ms, |m| -m.bodies[i].net.0), v3(&|m| m.bodies[i].net.1.into())),
                     cylinders: (0..first.links[i].cylinders.len()).map(|c| cylinder(i, c)).collect(),
@@ -381,9 +383,7 @@ impl<T: Real> Coeffs<T> for LaneCoeffs<T> {
             *o = S6::zero();
         }
         for (i, j, g, axial) in &self.pairs {
-            let (da, db) = fixed_cd_drag(g, *axial, &S6::pair(&vr[*i], &vr[*j])).unpair();
-            drag[*i] += da;
-            drag[*j] += db;
+            add_pair_drag(g, *axial, (*i, *j), vr, drag);
         }
         for (i, c) in &self.rest {
             drag[*i] += c.drag(&vr[*i]);

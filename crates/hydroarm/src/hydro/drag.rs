@@ -361,9 +361,7 @@ impl DragPack {
         for two in &mut pairs {
             let ((i, ca), (j, cb)) = (&two[0], &two[1]);
             let g = CylLanes::pair(&CylLanes::<T>::splat(ca, rho), &CylLanes::<T>::splat(cb, rho));
-            let (da, db) = fixed_cd_drag(&g, ca.cf != 0.0 || cb.cf != 0.0, &S6::pair(&vr[*i], &vr[*j])).unpair();
-            out[*i] += da;
-            out[*j] += db;
+            add_pair_drag(&g, ca.cf != 0.0 || cb.cf != 0.0, (*i, *j), vr, out);
         }
         for (i, c) in pairs.remainder().iter().chain(&self.single) {
             out[*i] += cylinder_drag_t(c, &vr[*i], rho, nu);
@@ -390,7 +388,7 @@ impl DragPack {
                 #[cfg(target_arch = "x86_64")]
                 let d = unsafe { pack_group_avx2(geom, *axial, &v) };
                 #[cfg(not(target_arch = "x86_64"))]
-                let d = pack_group(geom, *axial, &v);
+                let d = fixed_cd_drag(geom, *axial, &v);
                 let d = d.to_array();
                 for (k, &i) in bodies.iter().enumerate().take(*count) {
                     let mut o = out[i].to_array();
@@ -420,16 +418,20 @@ pub(crate) fn fixed_cd_drag<T: Real>(geom: &CylLanes<T>, axial: bool, vr: &S6<T>
     drag_wrench(geom, ua, &a, &b, geom.kd, axial)
 }
 
-/// The drag of one [`DragPack`] group.
+/// `out[i] += ` and `out[j] += ` the drag of two cylinders of fixed `Cd` side by side, on
+/// bodies `i` and `j` (a [`Pair`] of lane vectors, so that the two chains of square roots
+/// and divisions overlap).
 #[inline(always)]
-fn pack_group(geom: &CylLanes<PackLanes>, axial: bool, vr: &S6<PackLanes>) -> S6<PackLanes> {
-    fixed_cd_drag(geom, axial, vr)
+pub(crate) fn add_pair_drag<T: Real>(g: &CylLanes<Pair<T>>, axial: bool, (i, j): (usize, usize), vr: &[S6<T>], out: &mut [S6<T>]) {
+    let (da, db) = fixed_cd_drag(g, axial, &S6::pair(&vr[i], &vr[j])).unpair();
+    out[i] += da;
+    out[j] += db;
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn pack_group_avx2(geom: &CylLanes<PackLanes>, axial: bool, vr: &S6<PackLanes>) -> S6<PackLanes> {
-    pack_group(geom, axial, vr)
+    fixed_cd_drag(geom, axial, vr)
 }
 
 #[cfg(test)]

@@ -1,10 +1,10 @@
 //! Runs in SIMD lanes: a group of runs of one arm — the same structure (tree, wet bodies,
 //! kinds of cylinders: [`LaneCoeffs::share`]), step, length, controller law, rate and model,
 //! and drives; each its own coefficients, payload, fluid, current, reference, gains and
-//! initial state — one run per lane, advanced together by RK4. The same loop as [`super::simulate`]'s on a fixed
-//! base (a tick: the demand from the state and the reference, the drives' limits, the held
-//! torque; RK4 steps to the next tick, the derivative recorded at a sample reused as the next
-//! step's first stage) and the same parts — [`ControllerState`], [`Plant`], [`Rk4`], the
+//! initial state — one run per lane, advanced together by RK4. The same loop as
+//! [`super::simulate`]'s on a fixed base (a tick: the demand from the state and the
+//! reference, the drives' limits, the held torque; RK4 steps to the next tick, the
+//! derivative recorded at a sample reused as the next step's first stage) and the same parts — [`ControllerState`], [`Plant`], [`Rk4`], the
 //! drives' friction and limits, [`sum_of_sines`] — over [`Real`] lanes, with the two dynamics
 //! calls compiled for the lane width ([`Kernels`]).
 //!
