@@ -2,7 +2,7 @@
 //! own algebra — its placement as elementary steps, its motion subspace `S`, the products
 //! `S x`, `Sᵀ f`, `v ×m S q̇` and `I S` — so that the algorithms never look inside it.
 
-use crate::simd::Real;
+use crate::simd::{math, Real};
 use crate::spatial::{fma, skew, Pose, Sym6, Vec3, Vec6, M3, S6, V3};
 
 /// Joint type.
@@ -302,11 +302,27 @@ impl Joint {
     /// The joint's placement at `q`, for [`to_child_t`](Self::to_child_t) and the like.
     #[inline(always)]
     pub(crate) fn xf_t<T: Real>(&self, q: T) -> Xf<T> {
+        let (s, c) = self.trig_t(q);
+        self.xf_trig_t(q, s, c)
+    }
+
+    /// The sine and cosine of a turning joint's angle `q + offset` (`(0, 1)` for any other).
+    #[inline(always)]
+    fn trig_t<T: Real>(&self, q: T) -> (T, T) {
+        if self.kind.turns() {
+            (q + T::splat(self.offset)).sin_cos()
+        } else {
+            (T::zero(), T::splat(1.0))
+        }
+    }
+
+    /// [`xf_t`](Self::xf_t) from the sine and cosine of the angle, as [`trig_t`](Self::trig_t) gives them.
+    #[inline(always)]
+    fn xf_trig_t<T: Real>(&self, q: T, s: T, c: T) -> Xf<T> {
         if self.steps.is_some() {
-            let (s, c) = (q + T::splat(self.offset)).sin_cos();
             Xf::Rz(c, s)
         } else {
-            Xf::Pose(self.placement_t(q))
+            Xf::Pose(self.placement_trig_t(q, s, c))
         }
     }
 
@@ -452,17 +468,23 @@ impl Joint {
     /// [`placement`](Self::placement) over any [`Real`].
     #[inline(always)]
     pub(crate) fn placement_t<T: Real>(&self, q: T) -> Pose<T> {
+        let (s, c) = self.trig_t(q);
+        self.placement_trig_t(q, s, c)
+    }
+
+    /// [`placement_t`](Self::placement_t) from the sine and cosine of a turning joint's
+    /// angle (unused for any other).
+    #[inline(always)]
+    fn placement_trig_t<T: Real>(&self, q: T, s: T, c: T) -> Pose<T> {
         let x = q + T::splat(self.offset);
         let pre = Pose::<T>::splat(&self.pre);
         // pre · J(x)
         let moved = match self.kind {
             JointKind::Revolute | JointKind::Continuous if self.axis_is_z => {
-                let (s, c) = x.sin_cos();
                 return self.revolute_z(c, s);
             }
             JointKind::Revolute | JointKind::Continuous => {
                 // pre.r (1 + s K + (1 - c) K²), K = [axis]×
-                let (s, c) = x.sin_cos();
                 let k = skew(&self.axis);
                 let r = self.pre.rotation();
                 let (r0, r1, r2) = (r, r * k, r * k * k);
@@ -475,5 +497,34 @@ impl Joint {
             JointKind::Fixed => pre,
         };
         self.then_post(moved)
+    }
+}
+
+/// Every joint's placement at `q` into `xf`, as [`Joint::xf_t`] gives it joint by joint.
+/// For one state the turning joints' sines and cosines come from the vector kernel
+/// ([`math::sin_cos`]), four joints to its lanes, in one call instead of one per joint (the
+/// same arithmetic lane by lane: the same bits); a batch's lanes are states already.
+#[inline(always)]
+pub(crate) fn placements_t<T: Real>(joints: &[Joint], q: &[T], xf: &mut [Xf<T>]) {
+    let (q, xf) = (&q[..joints.len()], &mut xf[..joints.len()]);
+    if T::LANES > 1 {
+        for ((joint, x), &qi) in joints.iter().zip(xf.iter_mut()).zip(q) {
+            *x = joint.xf_t(qi);
+        }
+        return;
+    }
+    const W: usize = 4;
+    for ((joints, xf), q) in joints.chunks(W).zip(xf.chunks_mut(W)).zip(q.chunks(W)) {
+        let mut angle = [0.0; W];
+        for ((a, joint), &qi) in angle.iter_mut().zip(joints).zip(q) {
+            if joint.kind.turns() {
+                *a = qi.lane(0) + joint.offset;
+            }
+        }
+        let (s, c) = math::sin_cos(angle);
+        for (k, ((joint, x), &qi)) in joints.iter().zip(xf.iter_mut()).zip(q).enumerate() {
+            let (s, c) = if joint.kind.turns() { (T::splat(s[k]), T::splat(c[k])) } else { (T::zero(), T::splat(1.0)) };
+            *x = joint.xf_trig_t(qi, s, c);
+        }
     }
 }

@@ -89,6 +89,23 @@ fn floating_sizes_follow_the_free_flyer_convention() {
 }
 
 #[test]
+fn the_base_gravity_of_poses_is_the_gravity_rneas() {
+    // the station keeping's feedforward (one pass of poses) against G(q)'s first six entries
+    let mut models: Vec<Model> = [1, 3, 8, 12].iter().flat_map(|&n| [random_vehicle(40 + n, n as usize, false), random_vehicle(50 + n, n as usize, true)]).collect();
+    models.extend(["bluerov2_alpha5", "rexrov_oberon7"].map(|name| crate::io::load_builtin(name).unwrap()));
+    for m in &models {
+        let mut data = Data::new(m);
+        let mut rng = Lcg(7);
+        for _ in 0..5 {
+            let q = rng.q(m);
+            let got = crate::algo::kinematics::base_gravity(m, &mut data, &q);
+            let want = crate::gravity(m, &mut data, &q).unwrap();
+            assert!(close(&got, &want[..6], 1e-12), "{}: {got:?} vs {:?}", m.name, &want[..6]);
+        }
+    }
+}
+
+#[test]
 fn floating_forward_dynamics_inverts_inverse_dynamics() {
     for n in [1, 2, 5, 8, 12] {
         for wet in [false, true] {

@@ -8,6 +8,7 @@ use super::forces::{body_force_t, vehicle_force_t, Terms};
 use super::rnea::{check_fext, check_q};
 use super::{check_len, Data};
 use crate::error::Result;
+use crate::joint::placements_t;
 use crate::model::Model;
 use crate::simd::Real;
 use crate::spatial::{Sym6, Vec6, S6, V3};
@@ -43,10 +44,12 @@ pub(crate) fn aba_t<T: Real, C: Coeffs<T>>(
     let (g0, u0) = if floating { (data.base_g, data.base_u) } else { (coeffs.gravity(), current.unwrap_or_else(V3::zero)) };
     let v0 = data.base_v;
     let (mut v, mut g, mut u) = (v0, g0, u0);
+    // X_i = X_J(q_i), every joint's
+    placements_t(&model.joints, q, &mut data.xf);
     for i in 0..n {
         let joint = &model.joints[i];
         // v_i = X_i v_λ(i) + S_i q̇_i ;  c_i = v_i ×m S_i q̇_i ;  I^A_i = I_i ;  p^A_i = p_i(v_i)
-        let x = joint.xf_t(q[i]);
+        let x = data.xf[i];
         let (vp, gp, up) = match model.parents[i] {
             Some(p) if p + 1 == i => (v, g, u),
             Some(p) => (data.v[p], data.g[p], data.current[p]),
@@ -68,7 +71,6 @@ pub(crate) fn aba_t<T: Real, C: Coeffs<T>>(
         if drag_after {
             data.vr[i] = S6::new(v.w, v.v - u);
         }
-        data.xf[i] = x;
         data.v[i] = v;
         data.g[i] = g;
         data.current[i] = u;

@@ -6,8 +6,9 @@ use super::floating::split_base;
 use super::rnea::check_q;
 use super::Data;
 use crate::error::Result;
+use crate::joint::placements_t;
 use crate::model::Model;
-use crate::spatial::{Pose, S6};
+use crate::spatial::{Pose, S6, V3};
 
 /// Joint placements and poses of every body at `q` (in the base frame; in the world on a
 /// floating base), without size checks.
@@ -15,17 +16,51 @@ use crate::spatial::{Pose, S6};
 pub(crate) fn kinematics(model: &Model, data: &mut Data, q: &[f64]) {
     let (q, _, _) = split_base(model, data, q, None, None);
     let floating = model.floating();
+    placements_t(&model.joints, q, &mut data.xf);
     for (i, joint) in model.joints.iter().enumerate() {
         // X_i = X_J(q_i) ;  ⁰T_i = ⁰T_λ(i) X_i   (⁰T_base: the vehicle's pose on a floating base)
-        let x = joint.xf_t(q[i]);
-        let local = joint.pose_t(&x);
+        let local = joint.pose_t(&data.xf[i]);
         data.o[i] = match model.parents[i] {
             Some(p) => data.o[p].then(&local),
             None if floating => data.base_pose.then(&local),
             None => local,
         };
-        data.xf[i] = x;
     }
+}
+
+/// The weight and buoyancy of the whole system as the wrench on a floating base: the base's
+/// six entries of `G(q)`, `[force; moment]` in its frame about its origin, without size
+/// checks. With `g₀` gravity in the base's axes, `(m_i, h_i)` each body's net (weight less
+/// buoyancy) mass and first moment in its own frame, and `(R_i, p_i)` its pose in the base
+/// frame (the vehicle's own: `(1, 0)`):
+///
+/// ```text
+/// τ₀ = [-M g₀;  g₀ × H],   M = Σ m_i,   H = Σ (R_i h_i + m_i p_i)
+/// ```
+///
+/// one pass of poses where RNEA takes two of wrenches (the vehicle's station keeping takes it
+/// at every tick). Fills `data.xf` and `data.o` with the bodies' poses in the base frame
+/// (not the world's, as [`kinematics`] leaves them).
+pub(crate) fn base_gravity(model: &Model, data: &mut Data, q: &[f64]) -> [f64; 6] {
+    let (q, _, _) = split_base(model, data, q, None, None);
+    let vehicle = model.vehicle.as_ref().expect("a floating model");
+    placements_t(&model.joints, q, &mut data.xf);
+    let (m0, h0) = vehicle.body.net;
+    let (mut m, mut h) = (m0, V3::from(h0));
+    for (i, joint) in model.joints.iter().enumerate() {
+        let local = joint.pose_t(&data.xf[i]);
+        let o = match model.parents[i] {
+            Some(p) => data.o[p].then(&local),
+            None => local,
+        };
+        let (mi, hi) = model.bodies[i].net;
+        m += mi;
+        h = o.r.mul(&V3::from(hi)) + o.p.scale_add(mi, &h);
+        data.o[i] = o;
+    }
+    let g = data.base_g;
+    let (f, n) = (g.scale(-m), g.cross(&h));
+    [f.0[0], f.0[1], f.0[2], n.0[0], n.0[1], n.0[2]]
 }
 
 /// Forward kinematics: fills `data.xf` and `data.o` (each body in the base frame, or in the

@@ -5,6 +5,7 @@ use super::forces::{body_force_t, vehicle_force_t, weight_wrench, Terms, BIAS, D
 use super::floating::{check_quaternion, split_base};
 use super::{check_len, Data};
 use crate::error::{Error, Result};
+use crate::joint::placements_t;
 use crate::model::Model;
 use crate::simd::Real;
 use crate::spatial::{mul6_c, Vec6, S6, V3};
@@ -70,9 +71,11 @@ pub(crate) fn rnea_tree<T: Real, const BATCH: bool, const CHAIN: bool, C: Coeffs
     let (xf, vs, as_, fs, gs, cs) =
         (&mut data.xf[..n], &mut data.v[..n], &mut data.a[..n], &mut data.f[..n], &mut data.g[..n], &mut data.current[..n]);
     let (vr, drag, tau) = (&mut data.vr[..n], &mut data.drag[..n], &mut data.tau[off..off + n]);
+    // X_i = X_J(q_i), every joint's
+    placements_t(&model.joints, q, xf);
     for i in 0..n {
         let joint = &model.joints[i];
-        let x = joint.xf_t(q[i]);
+        let x = xf[i];
         // X_i = X_J(q_i) ;  v_i = X_i v_λ(i) + S_i q̇_i ;  a_i = X_i a_λ(i) + S_i q̈_i + v_i ×m S_i q̇_i
         // (a root on a still base: v_i = S_i q̇_i, a_i = S_i q̈_i, or X_i [0; -g] + S_i q̈_i
         // with gravity in the accelerations; on a floating base λ(i) is the vehicle, v_0, a_0)
@@ -107,7 +110,6 @@ pub(crate) fn rnea_tree<T: Real, const BATCH: bool, const CHAIN: bool, C: Coeffs
         if drag_after {
             vr[i] = S6::new(v.w, v.v - u);
         }
-        xf[i] = x;
         if !(BATCH && CHAIN) {
             // (a batch on a chain keeps no kinematics)
             vs[i] = v;

@@ -5,6 +5,7 @@ use super::forces::{base_current, body_parts_t, drag_stage, vehicle_force_t, DRA
 use super::rnea::check_state;
 use super::Data;
 use crate::error::Result;
+use crate::joint::placements_t;
 use crate::model::Model;
 use crate::spatial::{S6, V3};
 
@@ -77,17 +78,17 @@ fn terms_kinematics(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
     } else {
         (V3::splat(&model.gravity), base_current(model).map_or_else(V3::zero, |u| V3::splat(&u)), S6::zero())
     };
+    placements_t(&model.joints, q, &mut data.xf);
     for i in 0..n {
         let joint = &model.joints[i];
         // v_i = X v_λ + S q̇ ;  g_i = Rᵀ g_λ ;  u_i = Rᵀ u_λ   (λ of a root: the base, v_0)
-        let x = joint.xf_t(q[i]);
+        let x = data.xf[i];
         let (vp, gp, up) = match model.parents[i] {
             Some(p) => (data.v[p], data.g[p], data.current[p]),
             None => (v0, g0, u0),
         };
         let v = joint.to_child_t(&x, &vp) + joint.motion_t(qd[i]);
         let (g, u) = (joint.rot_to_child_t(&x, &gp), joint.rot_to_child_t(&x, &up));
-        data.xf[i] = x;
         data.v[i] = v;
         data.g[i] = g;
         data.current[i] = u;

@@ -28,7 +28,7 @@
 //! Thrust allocation is the weighted least-norm solution of `B f = τ_v`, thrusters that
 //! saturate fixed at their limit and the rest solved again.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, DVectorView, DVectorViewMut};
 
 use super::control::ControllerState;
 use super::kernels::Kernels;
@@ -36,6 +36,7 @@ use super::integrate::{Dopri5, Rhs, Rk4};
 use super::{Actuator, Integrator, Simulation, Trajectory};
 use crate::algo::aba::aba_unchecked;
 use crate::algo::floating::base_pose;
+use crate::algo::kinematics::base_gravity;
 use crate::algo::rnea::rnea_unchecked;
 use crate::algo::terms::torque_terms_after_aba;
 use crate::algo::{Data, Terms, TERM_NAMES};
@@ -177,6 +178,12 @@ impl Allocation {
     /// cannot push are left out (the pseudo-inverse).
     pub fn allocate(&self, tau: &[f64; 6], out: &mut [f64]) {
         let m = self.weight.len();
+        // every thruster free, the kept solution: done unless a thrust is beyond a limit (the
+        // first round below, without its allocations)
+        self.all_free.mul_to(&DVectorView::from_slice(tau, 6), &mut DVectorViewMut::from_slice(out, m));
+        if out.iter().zip(self.min.iter().zip(&self.max)).all(|(f, (lo, hi))| f >= lo && f <= hi) {
+            return;
+        }
         let mut fixed: Vec<Option<f64>> = vec![None; m];
         for _ in 0..=m {
             let free: Vec<usize> = (0..m).filter(|&k| fixed[k].is_none()).collect();
@@ -254,26 +261,25 @@ fn quat_exp(th: &Vec3) -> [f64; 4] {
 }
 
 impl Chart {
-    /// The configuration `q` at chart coordinates `ξ = y[0..6]` and joints `y[6..6+n]`.
-    fn point(&self, y: &[f64], n: usize, q: &mut [f64]) {
+    /// The vehicle's pose `[p; quaternion]` at chart coordinates `ξ = y[0..6]`.
+    fn pose(&self, y: &[f64]) -> [f64; 7] {
         let th = Vec3::new(y[3], y[4], y[5]);
         let quat = quat_mul(&self.quat, &quat_exp(&th));
         let norm = quat.iter().map(|x| x * x).sum::<f64>().sqrt();
-        for k in 0..3 {
-            q[k] = self.p[k] + y[k];
-        }
-        for k in 0..4 {
-            q[3 + k] = quat[k] / norm;
-        }
+        std::array::from_fn(|k| if k < 3 { self.p[k] + y[k] } else { quat[k - 3] / norm })
+    }
+
+    /// The configuration `q` at chart coordinates `ξ = y[0..6]` and joints `y[6..6+n]`.
+    fn point(&self, y: &[f64], n: usize, q: &mut [f64]) {
+        q[..7].copy_from_slice(&self.pose(y));
         q[7..7 + n].copy_from_slice(&y[6..6 + n]);
     }
 
     /// Move the centre to the point `y` stands for, and `y`'s chart coordinates to zero.
-    fn recentre(&mut self, y: &mut [f64], n: usize) {
-        let mut q = vec![0.0; 7 + n];
-        self.point(y, n, &mut q);
-        self.p = Vec3::new(q[0], q[1], q[2]);
-        self.quat = [q[3], q[4], q[5], q[6]];
+    fn recentre(&mut self, y: &mut [f64]) {
+        let x = self.pose(y);
+        self.p = Vec3::new(x[0], x[1], x[2]);
+        self.quat = [x[3], x[4], x[5], x[6]];
         y[..6].iter_mut().for_each(|x| *x = 0.0);
     }
 }
@@ -417,21 +423,23 @@ impl VehicleController<'_> {
         for (i, ek) in self.integral.iter_mut().zip(&e) {
             *i += ek * period;
         }
-        // the feedforward: what holds the vehicle still, from the model
-        let (qr, qdr, qddr) = reference;
-        let (qf, vf, af) = &mut self.ff;
-        qf.copy_from_slice(q);
-        if self.control.mode == VehicleMode::Feedforward {
+        // the feedforward: what holds the vehicle still, from the model — against weight and
+        // buoyancy, and with the arm's reference motion (its reaction) where asked
+        let ff = if self.control.mode == VehicleMode::Feedforward {
+            let (qr, qdr, qddr) = reference;
+            let (qf, vf, af) = &mut self.ff;
+            qf.copy_from_slice(q);
             qf[7..].copy_from_slice(qr);
             vf[6..].copy_from_slice(qdr);
             af[6..].copy_from_slice(qddr);
             rnea_unchecked(model, &mut self.data, qf, vf, af, None, Terms::ALL);
+            std::array::from_fn(|k| self.data.tau[k])
         } else {
-            rnea_unchecked(model, &mut self.data, qf, vf, af, None, crate::algo::GRAVITY);
-        }
+            base_gravity(model, &mut self.data, q)
+        };
         let c = self.control;
         for (k, o) in out.iter_mut().enumerate() {
-            *o = self.data.tau[k] - c.kp[k] * e[k] - c.ki[k] * self.integral[k] - c.kd[k] * v[k];
+            *o = ff[k] - c.kp[k] * e[k] - c.ki[k] * self.integral[k] - c.kd[k] * v[k];
         }
     }
 }
@@ -523,7 +531,7 @@ pub(crate) fn simulate_vehicle(
     loop {
         let t = k as f64 * sim.dt;
         // the chart moves to the vehicle's pose at each tick
-        plant.chart.recentre(&mut y, n);
+        plant.chart.recentre(&mut y);
         plant.chart.point(&y, n, &mut q);
         sim.reference.eval(t, &mut qr, &mut qdr, &mut qddr);
         sim.reference.eval(t + 0.5 * period, &mut qf, &mut qdf, &mut qddf);
