@@ -21,7 +21,7 @@ use crate::spatial::{Sym6, Vec6, S6, V3};
 /// rotor inertia `G² J_m` — added to the diagonal of the joint-space inertia, `(D' + diag(armature)) q̈`;
 /// in the recursion it adds to `D_i` (Featherstone 2008, §7.3 and §9.6).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
+#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
 pub(crate) fn aba_t<T: Real, C: Coeffs<T>>(
     coeffs: &C,
     data: &mut Data<T>,

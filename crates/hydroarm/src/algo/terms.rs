@@ -69,6 +69,7 @@ unsafe fn terms_avx2(model: &Model, data: &mut Data, q: Option<&[f64]>, qd: &[f6
 /// `data.xf, v, g, current, vr, drag` at `(q, q̇)` (the joints' parts; a floating base's
 /// state is read into `data` first).
 #[inline(always)]
+#[allow(clippy::needless_range_loop)]
 fn terms_kinematics(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
     let n = model.dof();
     let (q, qd, _) = split_base(model, data, q, Some(qd), None);
