@@ -500,19 +500,18 @@ impl Joint {
     }
 }
 
-/// Every joint's placement at `q` into `xf`, as [`Joint::xf_t`] gives it joint by joint.
-/// For one state the turning joints' sines and cosines come from the vector kernel
+/// For one state, every joint's placement at `q` into `xf`, as [`Joint::xf_t`] gives it
+/// joint by joint: the turning joints' sines and cosines from the vector kernel
 /// ([`math::sin_cos`]), four joints to its lanes, in one call instead of one per joint (the
-/// same arithmetic lane by lane: the same bits); a batch's lanes are states already.
+/// same arithmetic lane by lane: the same bits). A batch, whose lanes are states already,
+/// takes each joint's at its turn in the recursion, in registers ([`placement_at`]); here
+/// it does nothing.
 #[inline(always)]
 pub(crate) fn placements_t<T: Real>(joints: &[Joint], q: &[T], xf: &mut [Xf<T>]) {
-    let (q, xf) = (&q[..joints.len()], &mut xf[..joints.len()]);
     if T::LANES > 1 {
-        for ((joint, x), &qi) in joints.iter().zip(xf.iter_mut()).zip(q) {
-            *x = joint.xf_t(qi);
-        }
         return;
     }
+    let (q, xf) = (&q[..joints.len()], &mut xf[..joints.len()]);
     const W: usize = 4;
     for ((joints, xf), q) in joints.chunks(W).zip(xf.chunks_mut(W)).zip(q.chunks(W)) {
         let mut angle = [0.0; W];
@@ -526,5 +525,18 @@ pub(crate) fn placements_t<T: Real>(joints: &[Joint], q: &[T], xf: &mut [Xf<T>])
             let (s, c) = if joint.kind.turns() { (T::splat(s[k]), T::splat(c[k])) } else { (T::zero(), T::splat(1.0)) };
             *x = joint.xf_trig_t(qi, s, c);
         }
+    }
+}
+
+/// Joint `i`'s placement in a recursion after [`placements_t`]: the one it left in `xf` for
+/// one state; for a batch computed here and kept in `xf`.
+#[inline(always)]
+pub(crate) fn placement_at<T: Real>(joint: &Joint, q: T, xf: &mut [Xf<T>], i: usize) -> Xf<T> {
+    if T::LANES == 1 {
+        xf[i]
+    } else {
+        let x = joint.xf_t(q);
+        xf[i] = x;
+        x
     }
 }

@@ -8,7 +8,7 @@ use super::forces::{body_force_t, vehicle_force_t, Terms};
 use super::rnea::{check_fext, check_q};
 use super::{check_len, Data};
 use crate::error::Result;
-use crate::joint::placements_t;
+use crate::joint::{placement_at, placements_t};
 use crate::model::Model;
 use crate::simd::Real;
 use crate::spatial::{Sym6, Vec6, S6, V3};
@@ -49,7 +49,7 @@ pub(crate) fn aba_t<T: Real, C: Coeffs<T>>(
     for i in 0..n {
         let joint = &model.joints[i];
         // v_i = X_i v_λ(i) + S_i q̇_i ;  c_i = v_i ×m S_i q̇_i ;  I^A_i = I_i ;  p^A_i = p_i(v_i)
-        let x = data.xf[i];
+        let x = placement_at(joint, q[i], &mut data.xf, i);
         let (vp, gp, up) = match model.parents[i] {
             Some(p) if p + 1 == i => (v, g, u),
             Some(p) => (data.v[p], data.g[p], data.current[p]),

@@ -8,7 +8,7 @@ use super::floating::split_base;
 use super::rnea::check_q;
 use super::Data;
 use crate::error::Result;
-use crate::joint::placements_t;
+use crate::joint::{placement_at, placements_t};
 use crate::model::Model;
 use crate::simd::Real;
 use crate::spatial::Sym6;
@@ -21,7 +21,8 @@ pub(crate) fn crba_t<T: Real>(model: &Model, data: &mut Data<T>, q: &[T]) {
     // on a floating base the vehicle's six rows and columns come first
     let (off, nv) = if model.floating() { (6, n + 6) } else { (0, n) };
     placements_t(&model.joints, q, &mut data.xf);
-    for (i, body) in model.bodies.iter().enumerate() {
+    for (i, (joint, body)) in model.joints.iter().zip(&model.bodies).enumerate() {
+        placement_at(joint, q[i], &mut data.xf, i);
         data.ycrb[i] = Sym6::splat_c(&body.inertia_sym);
     }
     if !model.chain || model.floating() {

@@ -5,7 +5,7 @@ use super::forces::{body_force_t, vehicle_force_t, weight_wrench, Terms, BIAS, D
 use super::floating::{check_quaternion, split_base};
 use super::{check_len, Data};
 use crate::error::{Error, Result};
-use crate::joint::placements_t;
+use crate::joint::{placement_at, placements_t};
 use crate::model::Model;
 use crate::simd::Real;
 use crate::spatial::{mul6_c, Vec6, S6, V3};
@@ -75,7 +75,7 @@ pub(crate) fn rnea_tree<T: Real, const BATCH: bool, const CHAIN: bool, C: Coeffs
     placements_t(&model.joints, q, xf);
     for i in 0..n {
         let joint = &model.joints[i];
-        let x = xf[i];
+        let x = placement_at(joint, q[i], xf, i);
         // X_i = X_J(q_i) ;  v_i = X_i v_λ(i) + S_i q̇_i ;  a_i = X_i a_λ(i) + S_i q̈_i + v_i ×m S_i q̇_i
         // (a root on a still base: v_i = S_i q̇_i, a_i = S_i q̈_i, or X_i [0; -g] + S_i q̈_i
         // with gravity in the accelerations; on a floating base λ(i) is the vehicle, v_0, a_0)
