@@ -15,15 +15,22 @@ use crate::spatial::{Pose, S6, V3};
 #[inline]
 pub(crate) fn kinematics(model: &Model, data: &mut Data, q: &[f64]) {
     let (q, _, _) = split_base(model, data, q, None, None);
-    let floating = model.floating();
     placements_t(&model.joints, q, &mut data.xf);
+    let base = model.floating().then_some(data.base_pose);
+    compose_poses(model, data, base.as_ref());
+}
+
+/// `data.o` from the placements in `data.xf`: every body's pose in the frame where the base
+/// sits at `base` (`None`: the base's own frame).
+#[inline]
+fn compose_poses(model: &Model, data: &mut Data, base: Option<&Pose>) {
     for (i, joint) in model.joints.iter().enumerate() {
-        // X_i = X_J(q_i) ;  ⁰T_i = ⁰T_λ(i) X_i   (⁰T_base: the vehicle's pose on a floating base)
+        // X_i = X_J(q_i) ;  ⁰T_i = ⁰T_λ(i) X_i
         let local = joint.pose_t(&data.xf[i]);
-        data.o[i] = match model.parents[i] {
-            Some(p) => data.o[p].then(&local),
-            None if floating => data.base_pose.then(&local),
-            None => local,
+        data.o[i] = match (model.parents[i], base) {
+            (Some(p), _) => data.o[p].then(&local),
+            (None, Some(b)) => b.then(&local),
+            (None, None) => local,
         };
     }
 }
@@ -45,18 +52,13 @@ pub(crate) fn base_gravity(model: &Model, data: &mut Data, q: &[f64]) -> [f64; 6
     let (q, _, _) = split_base(model, data, q, None, None);
     let vehicle = model.vehicle.as_ref().expect("a floating model");
     placements_t(&model.joints, q, &mut data.xf);
+    compose_poses(model, data, None);
     let (m0, h0) = vehicle.body.net;
     let (mut m, mut h) = (m0, V3::from(h0));
-    for (i, joint) in model.joints.iter().enumerate() {
-        let local = joint.pose_t(&data.xf[i]);
-        let o = match model.parents[i] {
-            Some(p) => data.o[p].then(&local),
-            None => local,
-        };
-        let (mi, hi) = model.bodies[i].net;
+    for (o, body) in data.o.iter().zip(&model.bodies) {
+        let (mi, hi) = body.net;
         m += mi;
         h = o.r.mul(&V3::from(hi)) + o.p.scale_add(mi, &h);
-        data.o[i] = o;
     }
     let g = data.base_g;
     let (f, n) = (g.scale(-m), g.cross(&h));

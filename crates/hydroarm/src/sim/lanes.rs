@@ -4,9 +4,10 @@
 //! initial state — one run per lane, advanced together by RK4. The same loop as
 //! [`super::simulate`]'s on a fixed base (a tick: the demand from the state and the
 //! reference, the drives' limits, the held torque; RK4 steps to the next tick, the
-//! derivative recorded at a sample reused as the next step's first stage) and the same parts — [`ControllerState`], [`Plant`], [`Rk4`], the
-//! drives' friction and limits, [`sum_of_sines`] — over [`Real`] lanes, with the two dynamics
-//! calls compiled for the lane width ([`Kernels`]).
+//! derivative recorded at a sample reused as the next step's first stage) and the same
+//! parts — [`ControllerState`], [`Plant`], [`Rk4`], the drives' friction and limits,
+//! [`sum_of_sines`] — over [`Real`] lanes, with the two dynamics calls compiled for the
+//! lane width ([`Kernels`]).
 //!
 //! A group gives only its runs' [`RunSummary`]s, accumulated as it goes. Where a lane meets
 //! anything the single run would stop on (a state or a torque that is not finite), the
