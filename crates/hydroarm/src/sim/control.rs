@@ -4,6 +4,8 @@
 use std::borrow::Cow;
 
 use super::kernels::Kernels;
+use super::reference::Reference;
+use crate::algo::batch::rnea_batch;
 use crate::algo::coeffs::Coeffs;
 use crate::algo::{Data, Terms};
 use crate::model::Model;
@@ -163,12 +165,22 @@ impl<'m, T: Real, C: Coeffs<T>> ControllerState<'m, T, C> {
         }
     }
 
+    /// The model a PD + feedforward law takes its feedforward from (`None` for another law,
+    /// or without a model): what [`Ahead`] computes the feedforward with.
+    pub fn feedforward_model(&self) -> Option<&C> {
+        match self.law {
+            Law::PdFeedforward => self.model.as_deref(),
+            _ => None,
+        }
+    }
+
     /// The demanded joint torques at a tick, before the drives' limits.
     ///
-    /// `reference = (q_r, q̇_r, q̈_r)` at the tick; `feedforward = (q_r, q̇_r, q̈_r)` half a
+    /// `reference = (q_r, q̇_r, q̈_r)` at the tick; `feedforward` is the reference half a
     /// period later, where the held command acts on average (this cancels the zero-order
-    /// hold's half-period lag; the reference is known ahead). `actuators` are the drives
-    /// the model terms also compensate (rotor inertia, friction) when a model is used.
+    /// hold's half-period lag; the reference is known ahead), or the feedforward torque
+    /// already computed there. `actuators` are the drives the model terms also compensate
+    /// (rotor inertia, friction) when a model is used.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub fn command(
@@ -176,7 +188,7 @@ impl<'m, T: Real, C: Coeffs<T>> ControllerState<'m, T, C> {
         q: &[T],
         qd: &[T],
         reference: (&[T], &[T], &[T]),
-        feedforward: (&[T], &[T], &[T]),
+        feedforward: Feedforward<'_, T>,
         actuators: &[Actuator],
         period: f64,
         tau: &mut [T],
@@ -186,8 +198,10 @@ impl<'m, T: Real, C: Coeffs<T>> ControllerState<'m, T, C> {
         match self.law {
             Law::PdFeedforward => {
                 // τ = ID(q_r, q̇_r, q̈_r) + A q̈_r + τ_f(q̇_r) + Kp (q_r - q) + Kd (q̇_r - q̇)
-                let (qf, qdf, qddf) = feedforward;
-                self.model_torque(qf, qdf, qddf, actuators, Terms::ALL, tau);
+                match feedforward {
+                    Feedforward::At(qf, qdf, qddf) => self.model_torque(qf, qdf, qddf, actuators, Terms::ALL, tau),
+                    Feedforward::Torque(ff) => tau.copy_from_slice(ff),
+                }
                 for i in 0..n {
                     tau[i] += self.kp[i] * (qr[i] - q[i]) + self.kd[i] * (qdr[i] - qd[i]);
                 }
@@ -232,8 +246,138 @@ impl<'m, T: Real, C: Coeffs<T>> ControllerState<'m, T, C> {
         };
         self.kernels.rnea(model, &mut self.data, q, qd, qdd, terms);
         tau.copy_from_slice(&self.data.tau[..tau.len()]);
-        for (i, a) in actuators.iter().enumerate() {
-            tau[i] += qdd[i].scale(a.armature()) + a.friction(qd[i]);
+        add_drives(actuators, qd, qdd, tau);
+    }
+}
+
+/// `τ += A q̈ + τ_f(q̇)`: the drives' rotor inertia and friction, which a model-based law
+/// compensates along with the model's torque.
+#[inline(always)]
+fn add_drives<T: Real>(actuators: &[Actuator], qd: &[T], qdd: &[T], tau: &mut [T]) {
+    for (i, a) in actuators.iter().enumerate() {
+        tau[i] += qdd[i].scale(a.armature()) + a.friction(qd[i]);
+    }
+}
+
+/// A PD + feedforward law's feedforward at a tick.
+#[derive(Clone, Copy)]
+pub(crate) enum Feedforward<'a, T> {
+    /// The reference `(q_r, q̇_r, q̈_r)` at the feedforward point: the model's inverse
+    /// dynamics is taken there, one state (or a state per lane) at a time.
+    At(&'a [T], &'a [T], &'a [T]),
+    /// That feedforward torque, `ID(q_r, q̇_r, q̈_r) + A q̈_r + τ_f(q̇_r)`, already computed
+    /// ([`Ahead`]).
+    Torque(&'a [T]),
+}
+
+/// The ticks of one run ahead, a block at a time: the reference at each tick's feedforward
+/// point (half a period after the tick) and, for a PD + feedforward law with a model, the
+/// feedforward torque there. That torque depends on the reference alone, not on the state,
+/// so a single run takes it with the batch RNEA, a tick per SIMD lane (about a quarter of
+/// the cost of one state at a time), instead of at each tick.
+pub(crate) struct Ahead {
+    n: usize,
+    /// Sample interval, samples per tick, the last sample's index and the tick period.
+    dt: f64,
+    ticks: usize,
+    last: usize,
+    period: f64,
+    /// The tick index of the block's first row (`usize::MAX` before the first block).
+    first: usize,
+    /// Rows of `n`: the reference at the feedforward points, and the feedforward torques
+    /// (empty without a model).
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    tau: Vec<f64>,
+}
+
+/// Ticks per block of [`Ahead`].
+const AHEAD_TICKS: usize = 128;
+
+impl Ahead {
+    /// For a run sampled every `dt` s with `samples` samples and a tick every `ticks` samples.
+    pub fn new(n: usize, dt: f64, ticks: usize, samples: usize) -> Ahead {
+        let rows = AHEAD_TICKS * n;
+        Ahead {
+            n,
+            dt,
+            ticks,
+            last: samples - 1,
+            period: ticks as f64 * dt,
+            first: usize::MAX,
+            q: vec![0.0; rows],
+            qd: vec![0.0; rows],
+            qdd: vec![0.0; rows],
+            tau: vec![0.0; rows],
+        }
+    }
+
+    /// The tick at sample `k` (a multiple of the tick's samples, or the run's last sample):
+    /// its feedforward point `(q_r, q̇_r, q̈_r)` and, when `model` is given, the feedforward
+    /// torque `ID_model(q_r, q̇_r, q̈_r) + A q̈_r + τ_f(q̇_r)` there. Ticks are asked in order.
+    pub fn at(&mut self, k: usize, reference: &Reference, model: Option<&Model>, actuators: &[Actuator]) -> Tick<'_> {
+        let n = self.n;
+        // the tick's index: the last sample, when it is not on a tick, is the next tick's
+        let j = k.div_ceil(self.ticks);
+        if self.first == usize::MAX || j < self.first || j >= self.first + AHEAD_TICKS {
+            self.fill(j, reference, model, actuators);
+        }
+        let r = (j - self.first) * n..(j - self.first + 1) * n;
+        Tick {
+            q: &self.q[r.clone()],
+            qd: &self.qd[r.clone()],
+            qdd: &self.qdd[r.clone()],
+            tau: model.map(|_| &self.tau[r]),
+        }
+    }
+
+    /// The block of ticks from `j0`.
+    fn fill(&mut self, j0: usize, reference: &Reference, model: Option<&Model>, actuators: &[Actuator]) {
+        let n = self.n;
+        self.first = j0;
+        let rows = (self.last.div_ceil(self.ticks) + 1 - j0).min(AHEAD_TICKS);
+        for r in 0..rows {
+            // the tick's time as the loop writes it, `k · dt`, then half a period on
+            let t = ((j0 + r) * self.ticks).min(self.last) as f64 * self.dt;
+            let s = r * n..(r + 1) * n;
+            reference.eval(t + 0.5 * self.period, &mut self.q[s.clone()], &mut self.qd[s.clone()], &mut self.qdd[s]);
+        }
+        if let Some(model) = model {
+            let s = ..rows * n;
+            if rnea_batch(model, &self.q[s], &self.qd[s], &self.qdd[s], Terms::ALL, &mut self.tau[s], None).is_err() {
+                // a reference whose values overflow: tick by tick, the overflowing ticks'
+                // torques not finite, which the loop reports at their tick as any other
+                for r in 0..rows {
+                    let s = r * n..(r + 1) * n;
+                    let (q, qd, qdd) = (&self.q[s.clone()], &self.qd[s.clone()], &self.qdd[s.clone()]);
+                    if rnea_batch(model, q, qd, qdd, Terms::ALL, &mut self.tau[s.clone()], None).is_err() {
+                        self.tau[s].fill(f64::NAN);
+                    }
+                }
+            }
+            for r in 0..rows {
+                let s = r * n..(r + 1) * n;
+                add_drives(actuators, &self.qd[s.clone()], &self.qdd[s.clone()], &mut self.tau[s]);
+            }
+        }
+    }
+}
+
+/// One tick of [`Ahead`].
+pub(crate) struct Tick<'a> {
+    pub q: &'a [f64],
+    pub qd: &'a [f64],
+    pub qdd: &'a [f64],
+    pub tau: Option<&'a [f64]>,
+}
+
+impl<'a> Tick<'a> {
+    /// The law's feedforward: the torque when computed, else the point.
+    pub fn feedforward(&self) -> Feedforward<'a, f64> {
+        match self.tau {
+            Some(tau) => Feedforward::Torque(tau),
+            None => Feedforward::At(self.q, self.qd, self.qdd),
         }
     }
 }

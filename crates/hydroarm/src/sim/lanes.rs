@@ -14,7 +14,7 @@
 //! group's runs are left to [`super::simulate`], which says what and when.
 
 use super::batch::{RunSummary, SummaryAcc};
-use super::control::ControllerState;
+use super::control::{ControllerState, Feedforward};
 use super::integrate::{Rhs, Rk4};
 use super::kernels::{Kernels, LaneKernels};
 use super::reference::sum_of_sines;
@@ -241,7 +241,7 @@ fn group<T: Real>(group: &[(&Model, &Simulation)], kernels: LaneKernels<T>) -> O
         eval_ref(t, [&mut qr, &mut qdr, &mut qddr]);
         eval_ref(t + 0.5 * period, [&mut qf, &mut qdf, &mut qddf]);
         let (q, qd) = y.split_at(n);
-        ctl.command(q, qd, (&qr, &qdr, &qddr), (&qf, &qdf, &qddf), &first.actuators, period, &mut demand);
+        ctl.command(q, qd, (&qr, &qdr, &qddr), Feedforward::At(&qf, &qdf, &qddf), &first.actuators, period, &mut demand);
         for i in 0..n {
             plant.u[i] = first.actuators[i].limit(demand[i], qd[i]);
         }

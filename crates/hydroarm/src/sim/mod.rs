@@ -46,7 +46,7 @@ use crate::error::{Error, Result};
 use crate::algo::Data;
 use crate::model::Model;
 use crate::simd::Real;
-use control::ControllerState;
+use control::{Ahead, ControllerState};
 use kernels::Kernels;
 use integrate::{Dopri5, Rhs, Rk4};
 
@@ -472,7 +472,7 @@ fn simulate_fixed(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn
     let mut plant = Plant::new(model, &sim.actuators, Kernels::SCALAR);
     let mut out = Trajectory::with_capacity(n, samples, sim.record_terms);
     let (mut qr, mut qdr, mut qddr) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let (mut qf, mut qdf, mut qddf) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut ahead = Ahead::new(n, sim.dt, ticks, samples);
     let mut y = vec![0.0; 2 * n];
     match &sim.initial {
         Some((q0, qd0)) => {
@@ -501,9 +501,9 @@ fn simulate_fixed(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn
         // the tick at t_k: demand from the state and the reference, then the drives' limits
         let t = k as f64 * sim.dt;
         sim.reference.eval(t, &mut qr, &mut qdr, &mut qddr);
-        sim.reference.eval(t + 0.5 * period, &mut qf, &mut qdf, &mut qddf);
+        let tick = ahead.at(k, &sim.reference, ctl.feedforward_model(), &sim.actuators);
         let (q, qd) = y.split_at(n);
-        ctl.command(q, qd, (&qr, &qdr, &qddr), (&qf, &qdf, &qddf), &sim.actuators, period, &mut demand);
+        ctl.command(q, qd, (&qr, &qdr, &qddr), tick.feedforward(), &sim.actuators, period, &mut demand);
         for i in 0..n {
             plant.u[i] = sim.actuators[i].limit(demand[i], qd[i]);
         }

@@ -30,7 +30,7 @@
 
 use nalgebra::{DMatrix, DVector, DVectorView, DVectorViewMut};
 
-use super::control::ControllerState;
+use super::control::{Ahead, ControllerState};
 use super::kernels::Kernels;
 use super::integrate::{Dopri5, Rhs, Rk4};
 use super::{Actuator, Integrator, Simulation, Trajectory};
@@ -492,7 +492,7 @@ pub(crate) fn simulate_vehicle(
     let dim = 12 + 2 * n + if lag { mt } else { 0 };
     let mut y = vec![0.0; dim];
     let (mut qr, mut qdr, mut qddr) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let (mut qf, mut qdf, mut qddf) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut ahead = Ahead::new(n, sim.dt, ticks, samples);
     match &sim.initial {
         Some((q0, qd0)) => {
             y[6..6 + n].copy_from_slice(q0);
@@ -534,13 +534,13 @@ pub(crate) fn simulate_vehicle(
         plant.chart.recentre(&mut y);
         plant.chart.point(&y, n, &mut q);
         sim.reference.eval(t, &mut qr, &mut qdr, &mut qddr);
-        sim.reference.eval(t + 0.5 * period, &mut qf, &mut qdf, &mut qddf);
+        let tick = ahead.at(k, &sim.reference, ctl.feedforward_model(), &sim.actuators);
         v.copy_from_slice(&y[6 + n..12 + 2 * n]);
-        ctl.command(&q[7..], &v[6..], (&qr, &qdr, &qddr), (&qf, &qdf, &qddf), &sim.actuators, period, &mut demand);
+        ctl.command(&q[7..], &v[6..], (&qr, &qdr, &qddr), tick.feedforward(), &sim.actuators, period, &mut demand);
         for i in 0..n {
             plant.u[i] = sim.actuators[i].limit(demand[i], v[6 + i]);
         }
-        vc.command(model, &q, &v, (&qf, &qdf, &qddf), period, &mut wrench);
+        vc.command(model, &q, &v, (tick.q, tick.qd, tick.qdd), period, &mut wrench);
         if mt > 0 {
             alloc.allocate(&wrench, &mut plant.cmd);
         } else {
