@@ -414,3 +414,64 @@ fn impossible_step_counts_and_records_are_errors_naming_the_argument() {
     assert!(e.starts_with("controller.period: ") && e.contains("longer than the run"), "{e}");
     assert!(run(1.0, 1e-3, 1e-3).is_ok());
 }
+
+#[test]
+fn the_feedforward_taken_ahead_is_the_one_state_feedforward_at_each_tick() {
+    use control::{Ahead, ControllerState, Feedforward};
+    // 3 samples per tick, and a last sample (1000) off the tick grid; drives with rotor
+    // inertia and friction, whose terms the feedforward also carries
+    let arm = lin2010();
+    let (dt, ticks, samples) = (1e-3, 3, 1001);
+    let drive = Actuator { gear_ratio: 50.0, rotor_inertia: 2e-5, viscous: 0.3, coulomb: 0.4, ..Actuator::IDEAL };
+    let actuators = vec![drive; 3];
+    let reference = seed_reference();
+    let mut ctl_spec = pd(ModelChoice::Wet, 0.0, 0.0);
+    ctl_spec.period = ticks as f64 * dt;
+    let mut ctl = ControllerState::new(|_| &ctl_spec, &arm, Data::new(&arm), Kernels::SCALAR);
+    let mut ahead = Ahead::new(3, dt, ticks, samples);
+    let period = ticks as f64 * dt;
+    let (mut qf, mut qdf, mut qddf) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    let (mut one, mut taken) = ([0.0; 3], [0.0; 3]);
+    let z = [0.0; 3];
+    let mut k = 0;
+    let mut checked = 0;
+    loop {
+        reference.eval(k as f64 * dt + 0.5 * period, &mut qf, &mut qdf, &mut qddf);
+        ctl.command(&z, &z, (&z, &z, &z), Feedforward::At(&qf, &qdf, &qddf), &actuators, period, &mut one);
+        let tick = ahead.at(k, &reference, ctl.feedforward_model(), &actuators);
+        assert_eq!((tick.q, tick.qd, tick.qdd), (&qf[..], &qdf[..], &qddf[..]), "the point of the tick at sample {k}");
+        let ff = tick.feedforward();
+        ctl.command(&z, &z, (&z, &z, &z), ff, &actuators, period, &mut taken);
+        for i in 0..3 {
+            assert!((one[i] - taken[i]).abs() <= 1e-12 * (1.0 + one[i].abs()), "sample {k}, joint {i}: {} against {}", taken[i], one[i]);
+        }
+        checked += 1;
+        if k + 1 >= samples {
+            break;
+        }
+        k = (k + ticks).min(samples - 1);
+    }
+    // every tick, over several blocks, and the last sample's
+    assert_eq!(checked, 335);
+    // without a model-based feedforward the tick gives its point only
+    let pid = Controller { law: Law::Pid, ..ctl_spec.clone() };
+    let ctl = ControllerState::new(|_| &pid, &arm, Data::new(&arm), Kernels::SCALAR);
+    assert!(ctl.feedforward_model().is_none());
+    assert!(ahead.at(0, &reference, ctl.feedforward_model(), &actuators).tau.is_none());
+}
+
+#[test]
+fn a_reference_that_overflows_is_reported_at_its_tick() {
+    // q̈_r = -A ω² sin: finite until t ω² A overflows; here from the first tick
+    let arm = lin2010();
+    let reference = Reference::sine(&[1e300, 0.1, 0.1], &[1e6, 0.2, 0.2], &[0.0; 3], &[0.0; 3]);
+    let mut sim = Simulation::new(reference, pd(ModelChoice::Wet, 10.0, 1.0), 3, 0.5, 1e-3);
+    sim.initial = Some((vec![0.0; 3], vec![0.0; 3]));
+    match simulate(&arm, &sim, None) {
+        Err(Error::Simulation { time, message }) => {
+            assert!(message.contains("not finite"), "{message}");
+            assert!(time < 1e-9, "reported at {time}");
+        }
+        other => panic!("expected a simulation error, got {:?}", other.map(|r| r.t.len())),
+    }
+}
