@@ -592,22 +592,42 @@ fn dh_steps_equal_the_general_placement() {
     }
 }
 
+/// Each row of the lanes' breakdown ([`torque_terms_rows`]) against one state's, on `rows`
+/// random states of `arm`.
+pub(crate) fn check_breakdown_rows(arm: &Model, rng: &mut Lcg, rows: usize, q: impl Fn(&mut Lcg) -> Vec<f64>) {
+    use crate::algo::terms::{torque_terms_rows, TermsWork};
+    let nv = arm.nv();
+    let states: Vec<[Vec<f64>; 3]> = (0..rows).map(|_| [q(rng), rng.vec(nv, 1.5), rng.vec(nv, 3.0)]).collect();
+    let flat = |j: usize| states.iter().flat_map(|s| s[j].clone()).collect::<Vec<f64>>();
+    let (q, qd, qdd) = (flat(0), flat(1), flat(2));
+    for (lanes, mut work) in [("the CPU's", TermsWork::new(arm)), ("two", TermsWork::two_lanes(arm))] {
+        let mut out = vec![f64::NAN; rows * 7 * nv];
+        torque_terms_rows(arm, &mut work, &q, &qd, &qdd, &mut out);
+        let mut data = Data::new(arm);
+        for (r, [q, qd, qdd]) in states.iter().enumerate() {
+            let want = torque_terms(arm, &mut data, q, qd, qdd).unwrap();
+            for (k, part) in want.parts.iter().enumerate() {
+                let got = &out[(r * 7 + k) * nv..(r * 7 + k + 1) * nv];
+                assert!(close(got, part, 1e-12), "{lanes} lanes, row {r}, part {k}: {got:?} vs {part:?}");
+            }
+        }
+    }
+}
+
 #[test]
-fn breakdown_after_aba_equals_the_breakdown() {
-    // the simulation records the breakdown from the kinematics its plant's ABA left
+fn the_breakdown_in_lanes_is_each_states_breakdown() {
+    // the simulation records its breakdown a block of samples at a time, a sample per lane;
+    // 7 rows: a last group padded, at four lanes and at two
     let mut rng = Lcg(31);
     for (n, wet) in [(3, true), (5, false), (4, true)] {
         let arm = random_arm(&mut rng, n, wet);
-        let (q, qd, tau) = (rng.vec(n, 2.0), rng.vec(n, 1.0), rng.vec(n, 3.0));
-        let mut data = Data::new(&arm);
-        let qdd = forward_dynamics(&arm, &mut data, &q, &qd, &tau, None).unwrap().to_vec();
-        let mut after = vec![0.0; 7 * n];
-        crate::algo::terms::torque_terms_after_aba(&arm, &mut data, &qd, &qdd, &mut after);
-        let want = torque_terms(&arm, &mut Data::new(&arm), &q, &qd, &qdd).unwrap();
-        for (k, part) in want.parts.iter().enumerate() {
-            assert!(close(&after[k * n..(k + 1) * n], part, 1e-13), "part {k}: {:?} vs {part:?}", &after[k * n..(k + 1) * n]);
-        }
+        check_breakdown_rows(&arm, &mut rng, 7, |rng| rng.vec(n, 2.0));
     }
+    let seed = load_builtin("lin2010").unwrap();
+    check_breakdown_rows(&seed, &mut rng, 7, |rng| rng.vec(3, 2.0));
+    // in a current
+    let current = seed.with_fluid(seed.fluid.map(|f| crate::hydro::Fluid { current: Vec3::new(0.4, -0.2, 0.1), ..f }));
+    check_breakdown_rows(&current, &mut rng, 5, |rng| rng.vec(3, 2.0));
 }
 
 #[test]

@@ -154,13 +154,10 @@ fn floating_breakdown_sums_to_the_inverse_dynamics() {
     let parts = torque_terms(&m, &mut data, &q, &v, &a).unwrap();
     let sum: Vec<f64> = (0..m.nv()).map(|i| parts.parts.iter().map(|p| p[i]).sum()).collect();
     assert!(close(&sum, &tau, 1e-11), "{sum:?} vs {tau:?}");
-    // and the breakdown the simulation takes after ABA
-    let qdd = forward_dynamics(&m, &mut data, &q, &v, &tau, None).unwrap().to_vec();
-    let mut after = vec![0.0; 7 * m.nv()];
-    crate::algo::terms::torque_terms_after_aba(&m, &mut data, &v, &qdd, &mut after);
-    for (k, part) in parts.parts.iter().enumerate() {
-        assert!(close(&after[k * m.nv()..(k + 1) * m.nv()], part, 1e-10), "part {k}");
-    }
+    // and the breakdown the simulation takes, a sample per lane
+    crate::tests::check_breakdown_rows(&m, &mut rng, 7, |rng| rng.q(&m));
+    let alpha = crate::io::load_builtin("bluerov2_alpha5").unwrap();
+    crate::tests::check_breakdown_rows(&alpha, &mut rng, 6, |rng| rng.q(&alpha));
 }
 
 #[test]

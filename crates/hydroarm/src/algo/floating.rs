@@ -16,6 +16,7 @@
 use super::Data;
 use crate::error::{Error, Result};
 use crate::model::Model;
+use crate::simd::Real;
 use crate::spatial::{Mat3, Pose, Vec3, S6, V3};
 
 /// How far a quaternion's norm may be from 1 before it is refused (it is normalised within).
@@ -59,13 +60,13 @@ pub(crate) fn check_quaternion(q: &[f64]) -> Result<()> {
 
 /// A body-coordinate spatial vector from the base's six entries `[linear; angular]`.
 #[inline]
-pub(crate) fn from_free_flyer(x: &[f64]) -> S6<f64> {
+pub(crate) fn from_free_flyer<T: Real>(x: &[T]) -> S6<T> {
     S6::new(V3::new(x[3], x[4], x[5]), V3::new(x[0], x[1], x[2]))
 }
 
 /// The base's six entries `[linear; angular]` of a spatial vector `[angular; linear]`.
 #[inline]
-pub(crate) fn to_free_flyer(f: &S6<f64>, out: &mut [f64]) {
+pub(crate) fn to_free_flyer<T: Real>(f: &S6<T>, out: &mut [T]) {
     out[..3].copy_from_slice(&f.v.0);
     out[3..6].copy_from_slice(&f.w.0);
 }

@@ -5,8 +5,9 @@ use super::forces::{base_current, body_parts_t, drag_stage, vehicle_force_t, DRA
 use super::rnea::check_state;
 use super::Data;
 use crate::error::Result;
-use crate::joint::placements_t;
+use crate::joint::{placement_at, placements_t};
 use crate::model::Model;
+use crate::simd::{F64x2, F64x4, Real};
 use crate::spatial::{S6, V3};
 
 /// Names of the parts, in the order of [`TorqueTerms::parts`].
@@ -32,47 +33,131 @@ pub(crate) fn torque_terms_into(model: &Model, data: &mut Data, q: &[f64], qd: &
     #[cfg(target_arch = "x86_64")]
     if crate::simd::dispatch::has_avx2_fma() {
         // SAFETY: the CPU runs AVX2 and FMA.
-        return unsafe { terms_avx2(model, data, Some(q), qd, qdd, out) };
+        return unsafe { terms_avx2(model, data, q, qd, qdd, out) };
     }
-    terms_kinematics(model, data, q, qd);
+    terms_one(model, data, q, qd, qdd, out);
+}
+
+/// One state's breakdown: the base's state read into `data`, then the recursion.
+#[inline(always)]
+fn terms_one(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+    let (qj, qdj, _) = split_base(model, data, q, Some(qd), None);
+    terms_kinematics(model, data, qj, qdj);
     terms_parts(model, data, qd, qdd, out);
 }
 
-/// [`torque_terms_into`] where `data` already holds the kinematics of `(q, q̇)` — `xf, v, g,
-/// current, vr` and `drag`, as ABA leaves them for one state (the simulation records the
-/// breakdown right after its plant's ABA at the same state).
-pub(crate) fn torque_terms_after_aba(model: &Model, data: &mut Data, qd: &[f64], qdd: &[f64], out: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if crate::simd::dispatch::has_avx2_fma() {
-        // SAFETY: the CPU runs AVX2 and FMA.
-        return unsafe { terms_avx2(model, data, None, qd, qdd, out) };
-    }
-    if model.fluid.is_none() {
-        data.drag.iter_mut().for_each(|d| *d = S6::zero());
-    }
-    terms_parts(model, data, qd, qdd, out);
-}
-
-/// The breakdown compiled with AVX2 (the same arithmetic, in VEX instructions); `q: None`
-/// when `data` holds the kinematics already.
+/// The breakdown compiled with AVX2 (the same arithmetic, in VEX instructions).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn terms_avx2(model: &Model, data: &mut Data, q: Option<&[f64]>, qd: &[f64], qdd: &[f64], out: &mut [f64]) {
-    match q {
-        Some(q) => terms_kinematics(model, data, q, qd),
-        None if model.fluid.is_none() => data.drag.iter_mut().for_each(|d| *d = S6::zero()),
-        None => {}
-    }
-    terms_parts(model, data, qd, qdd, out);
+unsafe fn terms_avx2(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+    terms_one(model, data, q, qd, qdd, out);
 }
 
-/// `data.xf, v, g, current, vr, drag` at `(q, q̇)` (the joints' parts; a floating base's
-/// state is read into `data` first).
+/// The breakdown of many states, `(q, q̇, q̈)` row-major (`rows × nq`, `rows × nv`,
+/// `rows × nv`), into `out` (`rows × 7 nv`: each row its parts, part by part, as
+/// [`torque_terms_into`] writes one), without size checks: a state per SIMD lane, four at a
+/// time with AVX2 and FMA, else two. `work` is its workspace.
+///
+/// Not eight: this runs in short blocks between the one-state code of a simulation, and
+/// there bursts of AVX-512 cost more than they give (the seed run with its breakdown,
+/// `examples/bench_simulate`: 22.1–22.8 ms at eight lanes, 20.2–20.8 ms at four; Xeon
+/// family 6 model 167).
+pub(crate) fn torque_terms_rows(model: &Model, work: &mut TermsWork, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if work.four {
+        // SAFETY: the CPU runs AVX2 and FMA (`TermsWork::new` asked).
+        return unsafe { terms_rows_w4(model, work, q, qd, qdd, out) };
+    }
+    let w2 = work.w2.get_or_insert_with(|| Data::new(model));
+    terms_rows(model, w2, &mut work.one, &mut work.lanes2, q, qd, qdd, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn terms_rows_w4(model: &Model, work: &mut TermsWork, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+    let w4 = work.w4.get_or_insert_with(|| Data::new(model));
+    terms_rows(model, w4, &mut work.one, &mut work.lanes4, q, qd, qdd, out);
+}
+
+/// The workspaces of [`torque_terms_rows`]: its recursion's at the width it runs (made at
+/// first use), a state's (for each lane's base state) and the lanes' inputs and outputs.
+pub(crate) struct TermsWork {
+    /// Four lanes (the CPU runs AVX2 and FMA), else two.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    four: bool,
+    w2: Option<Data<F64x2>>,
+    w4: Option<Data<F64x4>>,
+    one: Data,
+    lanes2: Vec<F64x2>,
+    lanes4: Vec<F64x4>,
+}
+
+impl TermsWork {
+    pub(crate) fn new(model: &Model) -> TermsWork {
+        TermsWork { four: crate::simd::dispatch::has_avx2_fma(), w2: None, w4: None, one: Data::new(model), lanes2: vec![], lanes4: vec![] }
+    }
+
+    /// Two lanes, as on a CPU without AVX2 (for the tests).
+    #[cfg(test)]
+    pub(crate) fn two_lanes(model: &Model) -> TermsWork {
+        TermsWork { four: false, ..TermsWork::new(model) }
+    }
+}
+
+/// [`torque_terms_rows`] at `T::LANES` lanes: rows taken `T::LANES` at a time into lane
+/// vectors (the last group padded with its last row), each lane's base state read by
+/// [`split_base`], the recursion over the lanes, and each lane written back to its row.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn terms_rows<T: Real>(model: &Model, data: &mut Data<T>, one: &mut Data, lanes: &mut Vec<T>, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+    let (nq, nv, n) = (model.nq(), model.nv(), model.dof());
+    let off = nv - n;
+    let m = TERM_NAMES.len() * nv;
+    let rows = out.len() / m;
+    let w = T::LANES;
+    lanes.clear();
+    lanes.resize(nq + 2 * nv + m, T::zero());
+    let (lq, rest) = lanes.split_at_mut(nq);
+    let (lqd, rest) = rest.split_at_mut(nv);
+    let (lqdd, lout) = rest.split_at_mut(nv);
+    for r0 in (0..rows).step_by(w) {
+        let row = |k: usize| (r0 + k).min(rows - 1);
+        for (x, l, width) in [(q, &mut *lq, nq), (qd, &mut *lqd, nv), (qdd, &mut *lqdd, nv)] {
+            for (j, lj) in l.iter_mut().enumerate() {
+                *lj = T::from_fn(|k| x[row(k) * width + j]);
+            }
+        }
+        if off > 0 {
+            // each lane's base: its pose, gravity and current in its axes, its velocity
+            let mut g = [[0.0; 3]; 8];
+            let mut u = [[0.0; 3]; 8];
+            let mut v = [[0.0; 6]; 8];
+            for k in 0..w {
+                let r = row(k);
+                split_base(model, one, &q[r * nq..(r + 1) * nq], Some(&qd[r * nv..(r + 1) * nv]), None);
+                (g[k], u[k], v[k]) = (one.base_g.0, one.base_u.0, one.base_v.to_array());
+            }
+            data.base_g = V3(std::array::from_fn(|c| T::from_fn(|k| g[k][c])));
+            data.base_u = V3(std::array::from_fn(|c| T::from_fn(|k| u[k][c])));
+            data.base_v = S6::from_array(std::array::from_fn(|c| T::from_fn(|k| v[k][c])));
+        }
+        terms_kinematics(model, data, &lq[nq - n..], &lqd[off..]);
+        terms_parts(model, data, lqd, lqdd, lout);
+        for k in 0..w.min(rows - r0) {
+            let o = &mut out[(r0 + k) * m..(r0 + k + 1) * m];
+            for (o, l) in o.iter_mut().zip(lout.iter()) {
+                *o = l.lane(k);
+            }
+        }
+    }
+}
+
+/// `data.xf, v, g, current, vr, drag` at the joints' `(q, q̇)`, over any [`Real`]; a
+/// floating base's state is in `data` already (`base_g, base_u, base_v`).
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
-fn terms_kinematics(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
+fn terms_kinematics<T: Real>(model: &Model, data: &mut Data<T>, q: &[T], qd: &[T]) {
     let n = model.dof();
-    let (q, qd, _) = split_base(model, data, q, Some(qd), None);
     let floating = model.floating();
     let (g0, u0, v0) = if floating {
         (data.base_g, data.base_u, data.base_v)
@@ -83,7 +168,7 @@ fn terms_kinematics(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
     for i in 0..n {
         let joint = &model.joints[i];
         // v_i = X v_λ + S q̇ ;  g_i = Rᵀ g_λ ;  u_i = Rᵀ u_λ   (λ of a root: the base, v_0)
-        let x = data.xf[i];
+        let x = placement_at(joint, q[i], &mut data.xf, i);
         let (vp, gp, up) = match model.parents[i] {
             Some(p) => (data.v[p], data.g[p], data.current[p]),
             None => (v0, g0, u0),
@@ -103,9 +188,10 @@ fn terms_kinematics(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
 }
 
 /// The accelerations, each part's body forces and their projection, from the kinematics in
-/// `data`; `out` is `7 × nv`, part by part, a floating base's six entries first in each.
+/// `data`, over any [`Real`]; `qd`, `qdd` and `out` are of `nv` (`7 × nv`, part by part), a
+/// floating base's six entries first in each.
 #[inline(always)]
-fn terms_parts(model: &Model, data: &mut Data, qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+fn terms_parts<T: Real>(model: &Model, data: &mut Data<T>, qd: &[T], qdd: &[T], out: &mut [T]) {
     let n = model.dof();
     let nv = model.nv();
     let off = nv - n;

@@ -9,6 +9,7 @@ use crate::algo::batch::rnea_batch;
 use crate::algo::coeffs::Coeffs;
 use crate::algo::{Data, Terms};
 use crate::model::Model;
+use crate::simd::dispatch::Width;
 use crate::simd::Real;
 
 /// Which model a controller uses for its model-based terms.
@@ -345,13 +346,17 @@ impl Ahead {
         }
         if let Some(model) = model {
             let s = ..rows * n;
-            if rnea_batch(model, &self.q[s], &self.qd[s], &self.qdd[s], Terms::ALL, &mut self.tau[s], None).is_err() {
+            // four lanes where the CPU has AVX2, as the breakdown's blocks take (bursts of
+            // AVX-512 between one-state code cost more than they give: the seed run without
+            // its breakdown, 17.4–18.0 ms at four lanes, 19.0–19.1 ms at eight, model 167)
+            let width = Width::W4.runs().then_some(Width::W4);
+            if rnea_batch(model, &self.q[s], &self.qd[s], &self.qdd[s], Terms::ALL, &mut self.tau[s], width).is_err() {
                 // a reference whose values overflow: tick by tick, the overflowing ticks'
                 // torques not finite, which the loop reports at their tick as any other
                 for r in 0..rows {
                     let s = r * n..(r + 1) * n;
                     let (q, qd, qdd) = (&self.q[s.clone()], &self.qd[s.clone()], &self.qdd[s.clone()]);
-                    if rnea_batch(model, q, qd, qdd, Terms::ALL, &mut self.tau[s.clone()], None).is_err() {
+                    if rnea_batch(model, q, qd, qdd, Terms::ALL, &mut self.tau[s.clone()], width).is_err() {
                         self.tau[s].fill(f64::NAN);
                     }
                 }

@@ -40,7 +40,7 @@ pub use batch::{simulate_many, summarise_many, RunSummary, SUMMARY_NAMES};
 pub use vehicle::{Allocation, VehicleControl, VehicleMode, VehicleTrajectory};
 
 use crate::algo::coeffs::Coeffs;
-use crate::algo::terms::torque_terms_after_aba;
+use crate::algo::terms::{torque_terms_rows, TermsWork};
 use crate::algo::TERM_NAMES;
 use crate::error::{Error, Result};
 use crate::algo::Data;
@@ -360,8 +360,6 @@ pub(crate) struct Plant<'a, T: Real = f64, C: Coeffs<T> = Model> {
     armature: Vec<f64>,
     u: Vec<T>,
     tau: Vec<T>,
-    /// The torque breakdown of one sample, `7 × n` (when it is recorded; one state).
-    parts: Vec<f64>,
 }
 
 impl<'a, T: Real, C: Coeffs<T>> Plant<'a, T, C> {
@@ -375,7 +373,6 @@ impl<'a, T: Real, C: Coeffs<T>> Plant<'a, T, C> {
             armature: actuators.iter().map(Actuator::armature).collect(),
             u: vec![T::zero(); n],
             tau: vec![T::zero(); n],
-            parts: if T::LANES == 1 { vec![0.0; TERM_NAMES.len() * n] } else { vec![] },
         }
     }
 }
@@ -471,6 +468,7 @@ fn simulate_fixed(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn
     let mut ctl = ControllerState::new(|_| &sim.controller, model, Data::new(model), Kernels::SCALAR);
     let mut plant = Plant::new(model, &sim.actuators, Kernels::SCALAR);
     let mut out = Trajectory::with_capacity(n, samples, sim.record_terms);
+    let mut terms = sim.record_terms.then(|| Breakdown::new(model));
     let (mut qr, mut qdr, mut qddr) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut ahead = Ahead::new(n, sim.dt, ticks, samples);
     let mut y = vec![0.0; 2 * n];
@@ -513,7 +511,7 @@ fn simulate_fixed(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn
                 message: format!("the torque of joint {} '{}' is not finite", i + 1, model.joints[i].name),
             });
         }
-        record(model, sim, &mut plant, &mut out, t, &y, (&qr, &qdr, &qddr), &mut f0)?;
+        record(model, sim, &mut plant, &mut out, terms.as_mut(), t, &y, (&qr, &qdr, &qddr), &mut f0)?;
         if k + 1 >= samples {
             break;
         }
@@ -531,7 +529,7 @@ fn simulate_fixed(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn
                     if j + 1 < last {
                         // (not at the interval's end: the next tick records it, with its new command)
                         sim.reference.eval(tj, &mut qr, &mut qdr, &mut qddr);
-                        record(model, sim, &mut plant, &mut out, tj, &y, (&qr, &qdr, &qddr), &mut f0)?;
+                        record(model, sim, &mut plant, &mut out, terms.as_mut(), tj, &y, (&qr, &qdr, &qddr), &mut f0)?;
                     }
                 }
             }
@@ -550,7 +548,7 @@ fn simulate_fixed(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn
                         return Err(e);
                     }
                     sim.reference.eval(*ts, &mut qr, &mut qdr, &mut qddr);
-                    record(model, sim, &mut plant, &mut out, *ts, ys, (&qr, &qdr, &qddr), &mut f0)?;
+                    record(model, sim, &mut plant, &mut out, terms.as_mut(), *ts, ys, (&qr, &qdr, &qddr), &mut f0)?;
                 }
                 if let Some(e) = non_finite(model, t1, &y) {
                     return Err(e);
@@ -565,6 +563,9 @@ fn simulate_fixed(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn
             }
         }
     }
+    if let Some(b) = terms.as_mut() {
+        b.flush(model, &mut out.terms);
+    }
     Ok(out)
 }
 
@@ -576,14 +577,77 @@ fn diverged(model: &Model, t: f64, y: &[f64]) -> Error {
     })
 }
 
-/// Append one sample: state, held torque, reference, and the plant's `q̈` and breakdown;
-/// `dy` gets `f(y)`, the plant's derivative under the held command.
+/// The torque breakdown of a run's samples, taken a block of samples at a time with a sample
+/// per SIMD lane ([`torque_terms_rows`]): each sample's parts depend on its state alone, and
+/// the lanes take a block for about a third of what one sample at a time costs, even
+/// counting the kinematics one sample could reuse from its plant's ABA.
+pub(crate) struct Breakdown {
+    /// The block's states (full: a floating base's entries first), their count, its parts.
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    rows: usize,
+    parts: Vec<f64>,
+    work: TermsWork,
+}
+
+/// Samples per block of [`Breakdown`].
+const BREAKDOWN_ROWS: usize = 32;
+
+impl Breakdown {
+    pub(crate) fn new(model: &Model) -> Breakdown {
+        let (nq, nv) = (model.nq(), model.nv());
+        Breakdown {
+            q: vec![0.0; BREAKDOWN_ROWS * nq],
+            qd: vec![0.0; BREAKDOWN_ROWS * nv],
+            qdd: vec![0.0; BREAKDOWN_ROWS * nv],
+            rows: 0,
+            parts: vec![0.0; BREAKDOWN_ROWS * TERM_NAMES.len() * nv],
+            work: TermsWork::new(model),
+        }
+    }
+
+    /// Add a sample's state `(q, v, v̇)` (`nq`, `nv`, `nv`); a full block's breakdown goes
+    /// into `terms` (the joints' entries of each part, [`TERM_NAMES`]' order).
+    pub(crate) fn push(&mut self, model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: &mut [Vec<f64>]) {
+        let (nq, nv, r) = (model.nq(), model.nv(), self.rows);
+        self.q[r * nq..(r + 1) * nq].copy_from_slice(q);
+        self.qd[r * nv..(r + 1) * nv].copy_from_slice(qd);
+        self.qdd[r * nv..(r + 1) * nv].copy_from_slice(qdd);
+        self.rows += 1;
+        if self.rows == BREAKDOWN_ROWS {
+            self.flush(model, terms);
+        }
+    }
+
+    /// The breakdown of the samples held into `terms`.
+    pub(crate) fn flush(&mut self, model: &Model, terms: &mut [Vec<f64>]) {
+        let (nq, nv, n, r) = (model.nq(), model.nv(), model.dof(), self.rows);
+        if r == 0 {
+            return;
+        }
+        let m = TERM_NAMES.len() * nv;
+        let parts = &mut self.parts[..r * m];
+        torque_terms_rows(model, &mut self.work, &self.q[..r * nq], &self.qd[..r * nv], &self.qdd[..r * nv], parts);
+        for row in parts.chunks_exact(m) {
+            for (k, p) in row.chunks_exact(nv).enumerate() {
+                terms[k].extend_from_slice(&p[nv - n..]);
+            }
+        }
+        self.rows = 0;
+    }
+}
+
+/// Append one sample: state, held torque, reference, and the plant's `q̈` and (to `terms`,
+/// when recorded) its breakdown; `dy` gets `f(y)`, the plant's derivative under the held
+/// command.
 #[allow(clippy::too_many_arguments)]
 fn record(
     model: &Model,
     sim: &Simulation,
     plant: &mut Plant<'_>,
     out: &mut Trajectory,
+    terms: Option<&mut Breakdown>,
     t: f64,
     y: &[f64],
     (qr, qdr, qddr): (&[f64], &[f64], &[f64]),
@@ -611,13 +675,9 @@ fn record(
     out.q_ref.extend_from_slice(qr);
     out.qd_ref.extend_from_slice(qdr);
     out.qdd_ref.extend_from_slice(qddr);
-    if sim.record_terms {
+    if let Some(terms) = terms {
         // τ = Σ_k τ^k(q, q̇, q̈) + G² J_m q̈ + τ_f(q̇)
-        // the plant's ABA has just left the kinematics of (q, q̇) in its workspace
-        torque_terms_after_aba(model, &mut plant.data, qd, qdd, &mut plant.parts);
-        for (k, p) in plant.parts.chunks_exact(n).enumerate() {
-            out.terms[k].extend_from_slice(p);
-        }
+        terms.push(model, q, qd, qdd, &mut out.terms);
         let base = TERM_NAMES.len();
         for i in 0..n {
             out.terms[base].push(plant.armature[i] * qdd[i]);

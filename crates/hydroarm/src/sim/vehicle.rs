@@ -33,12 +33,11 @@ use nalgebra::{DMatrix, DVector, DVectorView, DVectorViewMut};
 use super::control::{Ahead, ControllerState};
 use super::kernels::Kernels;
 use super::integrate::{Dopri5, Rhs, Rk4};
-use super::{Actuator, Integrator, Simulation, Trajectory};
+use super::{Actuator, Breakdown, Integrator, Simulation, Trajectory};
 use crate::algo::aba::aba_unchecked;
 use crate::algo::floating::base_pose;
 use crate::algo::kinematics::base_gravity;
 use crate::algo::rnea::rnea_unchecked;
-use crate::algo::terms::torque_terms_after_aba;
 use crate::algo::{Data, Terms, TERM_NAMES};
 use crate::error::{Error, Result};
 use crate::model::{Model, Thruster};
@@ -525,7 +524,7 @@ pub(crate) fn simulate_vehicle(
     let report_every = (samples / 100).max(1);
     let mut sample_times = Vec::with_capacity(ticks);
     let mut f0 = vec![0.0; dim];
-    let mut parts = vec![0.0; TERM_NAMES.len() * nv];
+    let mut terms = sim.record_terms.then(|| Breakdown::new(model));
     let (mut q, mut v) = (vec![0.0; 7 + n], vec![0.0; nv]);
     let mut k = 0;
     loop {
@@ -554,7 +553,7 @@ pub(crate) fn simulate_vehicle(
             // deliver the first command already (not nothing, which would drop it at the start)
             y[12 + 2 * n..].copy_from_slice(&plant.cmd);
         }
-        record(&mut plant, sim, &mut out, &mut vout, &vc, t, &y, (&qr, &qdr, &qddr), &wrench, &mut f0, &mut parts)?;
+        record(&mut plant, sim, &mut out, &mut vout, &vc, t, &y, (&qr, &qdr, &qddr), &wrench, &mut f0, terms.as_mut())?;
         if k + 1 >= samples {
             break;
         }
@@ -568,7 +567,7 @@ pub(crate) fn simulate_vehicle(
                     check_finite(tj, &y)?;
                     if j + 1 < last {
                         sim.reference.eval(tj, &mut qr, &mut qdr, &mut qddr);
-                        record(&mut plant, sim, &mut out, &mut vout, &vc, tj, &y, (&qr, &qdr, &qddr), &wrench, &mut f0, &mut parts)?;
+                        record(&mut plant, sim, &mut out, &mut vout, &vc, tj, &y, (&qr, &qdr, &qddr), &wrench, &mut f0, terms.as_mut())?;
                     }
                 }
             }
@@ -585,7 +584,7 @@ pub(crate) fn simulate_vehicle(
                 for (ts, ys) in &pending {
                     check_finite(*ts, ys)?;
                     sim.reference.eval(*ts, &mut qr, &mut qdr, &mut qddr);
-                    record(&mut plant, sim, &mut out, &mut vout, &vc, *ts, ys, (&qr, &qdr, &qddr), &wrench, &mut f0, &mut parts)?;
+                    record(&mut plant, sim, &mut out, &mut vout, &vc, *ts, ys, (&qr, &qdr, &qddr), &wrench, &mut f0, terms.as_mut())?;
                 }
                 check_finite(t1, &y)?;
             }
@@ -597,6 +596,9 @@ pub(crate) fn simulate_vehicle(
                 return Err(Error::Simulation { time: k as f64 * sim.dt, message: "stopped by the caller".into() });
             }
         }
+    }
+    if let Some(b) = terms.as_mut() {
+        b.flush(model, &mut out.terms);
     }
     Ok((out, vout))
 }
@@ -624,11 +626,10 @@ fn record(
     (qr, qdr, qddr): (&[f64], &[f64], &[f64]),
     demand: &[f64; 6],
     dy: &mut [f64],
-    parts: &mut [f64],
+    terms: Option<&mut Breakdown>,
 ) -> Result<()> {
     let model = plant.model;
     let n = model.dof();
-    let nv = model.nv();
     plant.eval(y, dy);
     let acc = &dy[6 + n..12 + 2 * n];
     if acc.iter().any(|a| !a.is_finite()) {
@@ -652,12 +653,9 @@ fn record(
     if !plant.thrusters.is_empty() {
         vout.thrust.extend_from_slice(plant.thrusts(y));
     }
-    if sim.record_terms {
+    if let Some(terms) = terms {
         // the joints' entries of the floating breakdown
-        torque_terms_after_aba(model, &mut plant.data, v, acc, parts);
-        for (k, p) in parts.chunks_exact(nv).enumerate() {
-            out.terms[k].extend_from_slice(&p[6..]);
-        }
+        terms.push(model, q, v, acc, &mut out.terms);
         let base = TERM_NAMES.len();
         for i in 0..n {
             out.terms[base].push(plant.armature[i] * acc[6 + i]);
