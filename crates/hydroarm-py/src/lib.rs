@@ -6,7 +6,7 @@ mod sim;
 
 use std::sync::{Arc, Mutex};
 
-use hydroarm::algo::batch::{for_each_row, rnea_batch};
+use hydroarm::algo::batch::{for_each_row, rnea_batch, torque_terms_batch};
 use hydroarm::algo::TERM_NAMES;
 use hydroarm::spatial::{Pose, Vec3, Vec6};
 use hydroarm::{Data, Error, Model};
@@ -857,13 +857,21 @@ impl Arm {
         let n = self.model.nv();
         let k = TERM_NAMES.len();
         let rows = state_args(py, &[("q", q), ("qd", qd), ("qdd", qdd)], self.model.nq(), self.model.nv())?;
-        let out = self.eval(py, &rows, k * n, |data, x, out| {
-            let t = hydroarm::torque_terms(&self.model, data, x[0], x[1], x[2])?;
-            for (p, part) in t.parts.iter().enumerate() {
-                out[p * n..(p + 1) * n].copy_from_slice(part);
-            }
-            Ok(())
-        })?;
+        let out = if rows.count > 1 {
+            // many states: a state per SIMD lane
+            let mut out = vec![0.0; rows.count * k * n];
+            let (q, qd, qdd) = (&rows.arrays[0], &rows.arrays[1], &rows.arrays[2]);
+            py.allow_threads(|| torque_terms_batch(&self.model, q, qd, qdd, &mut out)).map_err(to_py)?;
+            out
+        } else {
+            self.eval(py, &rows, k * n, |data, x, out| {
+                let t = hydroarm::torque_terms(&self.model, data, x[0], x[1], x[2])?;
+                for (p, part) in t.parts.iter().enumerate() {
+                    out[p * n..(p + 1) * n].copy_from_slice(part);
+                }
+                Ok(())
+            })?
+        };
         // out is (N, k, n); hand back one (N, n) array per part
         let d = PyDict::new(py);
         for (p, name) in TERM_NAMES.iter().enumerate() {

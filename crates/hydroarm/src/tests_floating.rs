@@ -354,3 +354,32 @@ fn rk4_manifold(m: &Model, data: &mut Data, q: &mut Vec<f64>, v: &mut Vec<f64>, 
     *v = (0..nv).map(|i| v0[i] + h / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i])).collect();
     *q = retract(&q0, &xi, &x0);
 }
+
+#[test]
+fn the_breakdown_batch_checks_each_row_and_equals_the_one_state_calls() {
+    use crate::algo::batch::torque_terms_batch;
+    let m = crate::io::load_builtin("bluerov2_alpha5").unwrap();
+    let (nq, nv) = (m.nq(), m.nv());
+    let mut rng = Lcg(12);
+    let rows = 9;
+    let q: Vec<f64> = (0..rows).flat_map(|_| rng.q(&m)).collect();
+    let (qd, qdd) = (rng.vec(rows * nv, 1.0), rng.vec(rows * nv, 2.0));
+    let mut out = vec![0.0; rows * 7 * nv];
+    torque_terms_batch(&m, &q, &qd, &qdd, &mut out).unwrap();
+    let mut data = Data::new(&m);
+    for r in 0..rows {
+        let s = r * nv..(r + 1) * nv;
+        let want = torque_terms(&m, &mut data, &q[r * nq..(r + 1) * nq], &qd[s.clone()], &qdd[s]).unwrap();
+        for (k, part) in want.parts.iter().enumerate() {
+            assert!(close(&out[(r * 7 + k) * nv..(r * 7 + k + 1) * nv], part, 1e-12), "row {r}, part {k}");
+        }
+    }
+    // a row whose quaternion is not a unit one is named
+    let mut bad = q.clone();
+    bad[5 * nq + 6] = 2.0;
+    let e = torque_terms_batch(&m, &bad, &qd, &qdd, &mut out).unwrap_err().to_string();
+    assert!(e.contains("q[5]") && e.contains("quaternion"), "{e}");
+    // sizes
+    let e = torque_terms_batch(&m, &q, &qd[..nv * 8], &qdd, &mut out).unwrap_err().to_string();
+    assert!(e.contains("qd"), "{e}");
+}

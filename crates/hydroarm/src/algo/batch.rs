@@ -260,3 +260,35 @@ pub fn rnea_batch(
         Ok(())
     })
 }
+
+/// The torque breakdown ([`torque_terms`](super::torque_terms)) of `N` states: `q` `(N, nq)`,
+/// `qd` and `qdd` `(N, nv)`, row-major, into `out` `(N, 7, nv)` (each row its parts in the
+/// order of [`TERM_NAMES`](super::TERM_NAMES)), a state per SIMD lane and in parallel over
+/// rayon. Each row is checked as the one-state call checks it; an error names the row
+/// (`q[k]`).
+pub fn torque_terms_batch(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) -> Result<()> {
+    use super::terms::{torque_terms_rows, TermsWork};
+    let (nq, nv) = (model.nq(), model.nv());
+    let m = super::TERM_NAMES.len() * nv;
+    let rows = q.len() / nq.max(1);
+    for (name, x, w) in [("q", q, nq), ("qd", qd, nv), ("qdd", qdd, nv)] {
+        if x.len() != rows * w {
+            return Err(Error::shape(name, format!("({rows}, {w})"), format!("{} values", x.len())));
+        }
+    }
+    if out.len() != rows * m {
+        return Err(Error::shape("out", format!("({rows}, 7, {nv})"), format!("{} values", out.len())));
+    }
+    for k in 0..rows {
+        let (sq, sv) = (k * nq..(k + 1) * nq, k * nv..(k + 1) * nv);
+        super::rnea::check_state(model, &q[sq], &qd[sv.clone()], &qdd[sv], None).map_err(|e| match e {
+            Error::Value { arg, message } => Error::Value { arg: format!("{arg}[{k}]"), message },
+            other => other,
+        })?;
+    }
+    blocks(rows, m, out, || TermsWork::new(model), |work, b, block, out| {
+        let (r0, r1) = (b * block, b * block + out.len() / m);
+        torque_terms_rows(model, work, &q[r0 * nq..r1 * nq], &qd[r0 * nv..r1 * nv], &qdd[r0 * nv..r1 * nv], out);
+        Ok(())
+    })
+}
