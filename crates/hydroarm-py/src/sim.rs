@@ -52,40 +52,43 @@ fn to_toml(path: &str, obj: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     Err(PyValueError::new_err(format!("{}: cannot use a value of type {type_name}", if path.is_empty() { "spec" } else { path })))
 }
 
-/// A flat `(N·n)` array as `(N, n)`.
-fn rows<'py>(py: Python<'py>, x: &[f64], n: usize) -> PyResult<Bound<'py, PyAny>> {
-    Ok(PyArray1::from_slice(py, x).reshape([x.len() / n.max(1), n])?.into_any())
+/// A flat `(N·n)` array as `(N, n)`, the array holding the `Vec` itself (no copy: a run's
+/// series are megabytes, and copying them into fresh pages cost about a tenth of a short run).
+fn rows<'py>(py: Python<'py>, x: Vec<f64>, n: usize) -> PyResult<Bound<'py, PyAny>> {
+    let len = x.len();
+    Ok(PyArray1::from_vec(py, x).reshape([len / n.max(1), n])?.into_any())
 }
 
-fn trajectory_dict<'py>(py: Python<'py>, r: &Trajectory) -> PyResult<Bound<'py, PyDict>> {
+fn trajectory_dict<'py>(py: Python<'py>, r: Trajectory) -> PyResult<Bound<'py, PyDict>> {
     let n = r.dof;
+    let samples = r.t.len();
     let d = PyDict::new(py);
-    d.set_item("t", PyArray1::from_slice(py, &r.t))?;
-    for (name, x) in [("q", &r.q), ("qd", &r.qd), ("qdd", &r.qdd), ("tau", &r.tau), ("q_ref", &r.q_ref), ("qd_ref", &r.qd_ref), ("qdd_ref", &r.qdd_ref)] {
+    d.set_item("t", PyArray1::from_vec(py, r.t))?;
+    for (name, x) in [("q", r.q), ("qd", r.qd), ("qdd", r.qdd), ("tau", r.tau), ("q_ref", r.q_ref), ("qd_ref", r.qd_ref), ("qdd_ref", r.qdd_ref)] {
         d.set_item(name, rows(py, x, n)?)?;
     }
     let terms = PyDict::new(py);
-    for (name, x) in BREAKDOWN_NAMES.iter().zip(&r.terms) {
+    for (name, x) in BREAKDOWN_NAMES.iter().zip(r.terms) {
         terms.set_item(*name, rows(py, x, n)?)?;
     }
     d.set_item("terms", terms)?;
     d.set_item("steps", r.steps)?;
     d.set_item("rejected", r.rejected)?;
-    if let Some(v) = &r.vehicle {
+    if let Some(v) = r.vehicle {
         let vd = PyDict::new(py);
         vd.set_item("mode", v.mode.map(|m| m.name()))?;
         for (name, x, w) in [
-            ("pose", &v.pose, 7),
-            ("velocity", &v.velocity, 6),
-            ("error", &v.error, 6),
-            ("demand", &v.demand, 6),
-            ("delivered", &v.delivered, 6),
+            ("pose", v.pose, 7),
+            ("velocity", v.velocity, 6),
+            ("error", v.error, 6),
+            ("demand", v.demand, 6),
+            ("delivered", v.delivered, 6),
         ] {
             vd.set_item(name, rows(py, x, w)?)?;
         }
         let m = v.thruster_names.len();
-        vd.set_item("thrust", if m > 0 { rows(py, &v.thrust, m)? } else { numpy::PyArray2::<f64>::zeros(py, [r.t.len(), 0], false).into_any() })?;
-        vd.set_item("thruster_names", v.thruster_names.clone())?;
+        vd.set_item("thrust", if m > 0 { rows(py, v.thrust, m)? } else { numpy::PyArray2::<f64>::zeros(py, [samples, 0], false).into_any() })?;
+        vd.set_item("thruster_names", v.thruster_names)?;
         d.set_item("vehicle", vd)?;
     }
     Ok(d)
@@ -131,11 +134,11 @@ fn simulate<'py>(py: Python<'py>, arm: &Arm, spec: &Bound<'py, PyAny>, progress:
     if let Some(e) = failure {
         return Err(e);
     }
-    run_dict(py, &result.map_err(to_py)?, &sim)
+    run_dict(py, result.map_err(to_py)?, &sim)
 }
 
 /// A run's dict: its series ([`trajectory_dict`]) and the gains and period it ran with.
-fn run_dict<'py>(py: Python<'py>, r: &Trajectory, sim: &Simulation) -> PyResult<Bound<'py, PyDict>> {
+fn run_dict<'py>(py: Python<'py>, r: Trajectory, sim: &Simulation) -> PyResult<Bound<'py, PyDict>> {
     let d = trajectory_dict(py, r)?;
     let c = &sim.controller;
     let gains = PyDict::new(py);
@@ -202,7 +205,7 @@ fn simulate_batch<'py>(py: Python<'py>, arms: Vec<PyRef<'py, Arm>>, specs: Vec<B
     let out = py.allow_threads(|| simulate_many(&pairs));
     let list = PyList::empty(py);
     for (r, sim) in out.into_iter().zip(&sims) {
-        list.append(run_dict(py, &r.map_err(to_py)?, sim)?)?;
+        list.append(run_dict(py, r.map_err(to_py)?, sim)?)?;
     }
     Ok(list.into_any())
 }
