@@ -81,13 +81,18 @@ where
             let k = b * block + r;
             rows_k.clear();
             rows_k.extend(inputs.iter().map(|(_, x, w)| &x[k * w..(k + 1) * w]));
-            f(data, rows_k, out_k).map_err(|e| match e {
-                Error::Value { arg, message } => Error::Value { arg: format!("{arg}[{k}]"), message },
-                other => other,
-            })?;
+            f(data, rows_k, out_k).map_err(|e| at_row(e, k))?;
         }
         Ok(())
     })
+}
+
+/// A row's error, its argument named with the row (`q[k]`).
+fn at_row(e: Error, k: usize) -> Error {
+    match e {
+        Error::Value { arg, message } => Error::Value { arg: format!("{arg}[{k}]"), message },
+        other => other,
+    }
 }
 
 /// Check a batch's inputs: `(N, n)` each, all finite; returns `N`. Errors name the row as
@@ -281,10 +286,7 @@ pub fn torque_terms_batch(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], out
     }
     for k in 0..rows {
         let (sq, sv) = (k * nq..(k + 1) * nq, k * nv..(k + 1) * nv);
-        super::rnea::check_state(model, &q[sq], &qd[sv.clone()], &qdd[sv], None).map_err(|e| match e {
-            Error::Value { arg, message } => Error::Value { arg: format!("{arg}[{k}]"), message },
-            other => other,
-        })?;
+        super::rnea::check_state(model, &q[sq], &qd[sv.clone()], &qdd[sv], None).map_err(|e| at_row(e, k))?;
     }
     blocks(rows, m, out, || TermsWork::new(model), |work, b, block, out| {
         let (r0, r1) = (b * block, b * block + out.len() / m);

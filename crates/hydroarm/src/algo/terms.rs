@@ -129,9 +129,12 @@ fn terms_rows<T: Real>(model: &Model, data: &mut Data<T>, one: &mut Data, lanes:
         }
         if off > 0 {
             // each lane's base: its pose, gravity and current in its axes, its velocity
-            let mut g = [[0.0; 3]; 8];
-            let mut u = [[0.0; 3]; 8];
-            let mut v = [[0.0; 6]; 8];
+            // (room for eight lanes, the widest type)
+            const MAX_LANES: usize = 8;
+            debug_assert!(w <= MAX_LANES);
+            let mut g = [[0.0; 3]; MAX_LANES];
+            let mut u = [[0.0; 3]; MAX_LANES];
+            let mut v = [[0.0; 6]; MAX_LANES];
             for k in 0..w {
                 let r = row(k);
                 split_base(model, one, &q[r * nq..(r + 1) * nq], Some(&qd[r * nv..(r + 1) * nv]), None);

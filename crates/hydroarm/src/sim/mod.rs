@@ -579,8 +579,8 @@ fn diverged(model: &Model, t: f64, y: &[f64]) -> Error {
 
 /// The torque breakdown of a run's samples, taken a block of samples at a time with a sample
 /// per SIMD lane ([`torque_terms_rows`]): each sample's parts depend on its state alone, and
-/// the lanes take a block for about a third of what one sample at a time costs, even
-/// counting the kinematics one sample could reuse from its plant's ABA.
+/// the lanes take a block for about 0.6 of what one sample at a time cost, even though one
+/// sample could reuse the kinematics of its plant's ABA and the lanes redo them.
 pub(crate) struct Breakdown {
     /// The block's states (full: a floating base's entries first), their count, its parts.
     q: Vec<f64>,
