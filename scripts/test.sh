@@ -14,5 +14,9 @@ if ! command -v chromium >/dev/null 2>&1; then
     echo "test: chromium is not installed (apt-get install chromium); the page tests will be skipped" >&2
   fi
 fi
-cargo test --release -p hydroarm --locked
+# `-p hydroarm-py` (which has no tests) makes Cargo resolve the engine's dependencies with the
+# features the extension's build turned on (numpy's on num-complex and the like), so the
+# engine library built above by maturin is reused for the examples and doc tests instead of
+# built a second time (one whole release build of the crate: minutes on two cores)
+cargo test --release -p hydroarm -p hydroarm-py --locked
 .venv/bin/python -m pytest tests
