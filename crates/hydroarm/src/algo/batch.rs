@@ -59,18 +59,7 @@ pub fn for_each_row<F>(model: &Model, inputs: &[(&str, &[f64], usize)], out: &mu
 where
     F: Fn(&mut Data, &[&[f64]], &mut [f64]) -> Result<()> + Sync,
 {
-    let rows = match inputs.first() {
-        Some((_, x, w)) if *w > 0 => x.len() / w,
-        _ => out.len() / m.max(1),
-    };
-    for (name, x, w) in inputs {
-        if x.len() != rows * w {
-            return Err(Error::shape(*name, format!("({rows}, {w})"), format!("{} values", x.len())));
-        }
-    }
-    if out.len() != rows * m {
-        return Err(Error::shape("out", format!("({rows}, {m})"), format!("{} values", out.len())));
-    }
+    let rows = check_rows(inputs, out, m)?;
     if m == 0 {
         return Ok(());
     }
@@ -85,6 +74,24 @@ where
         }
         Ok(())
     })
+}
+
+/// Check the shapes of `(N, n_in)` inputs and an `(N, m)` output (`N` from the first input);
+/// returns `N`.
+fn check_rows(inputs: &[(&str, &[f64], usize)], out: &[f64], m: usize) -> Result<usize> {
+    let rows = match inputs.first() {
+        Some((_, x, w)) if *w > 0 => x.len() / w,
+        _ => out.len() / m.max(1),
+    };
+    for (name, x, w) in inputs {
+        if x.len() != rows * w {
+            return Err(Error::shape(*name, format!("({rows}, {w})"), format!("{} values", x.len())));
+        }
+    }
+    if out.len() != rows * m {
+        return Err(Error::shape("out", format!("({rows}, {m})"), format!("{} values", out.len())));
+    }
+    Ok(rows)
 }
 
 /// A row's error, its argument named with the row (`q[k]`).
@@ -275,15 +282,7 @@ pub fn torque_terms_batch(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], out
     use super::terms::{torque_terms_rows, TermsWork};
     let (nq, nv) = (model.nq(), model.nv());
     let m = super::TERM_NAMES.len() * nv;
-    let rows = q.len() / nq.max(1);
-    for (name, x, w) in [("q", q, nq), ("qd", qd, nv), ("qdd", qdd, nv)] {
-        if x.len() != rows * w {
-            return Err(Error::shape(name, format!("({rows}, {w})"), format!("{} values", x.len())));
-        }
-    }
-    if out.len() != rows * m {
-        return Err(Error::shape("out", format!("({rows}, 7, {nv})"), format!("{} values", out.len())));
-    }
+    let rows = check_rows(&[("q", q, nq), ("qd", qd, nv), ("qdd", qdd, nv)], out, m)?;
     for k in 0..rows {
         let (sq, sv) = (k * nq..(k + 1) * nq, k * nv..(k + 1) * nv);
         super::rnea::check_state(model, &q[sq], &qd[sv.clone()], &qdd[sv], None).map_err(|e| at_row(e, k))?;
