@@ -78,9 +78,11 @@ pub struct Joint {
     steps: Option<Steps>,
 }
 
-/// The elementary factors of a revolute D-H row, in a fixed order (no loop and no branch per
-/// factor in the recursions; a factor that is the identity costs a few multiplications).
-/// `(c, s)` are the cosine and sine of the twist `α`.
+/// The elementary factors of a revolute D-H row, in a fixed order (no loop per factor in the
+/// recursions; a factor that is the identity costs a few multiplications, except in the
+/// inertia's transform, where a zero offset, a zero twist and a quarter turn skip their
+/// arithmetic: that is most of the transform on a typical table). `(c, s)` are the cosine
+/// and sine of the twist `α`, exact for multiples of a quarter turn ([`twist`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Steps {
     /// Modified (Craig): `Rx(α) Tx(a) · Rz(q + θ) · Tz(d)`.
@@ -94,6 +96,52 @@ pub(crate) enum Steps {
 fn rx_to_child<T: Real>(c: f64, s: f64, m: &S6<T>) -> S6<T> {
     let (c, s) = (T::splat(c), T::splat(s));
     S6::new(rot_x_tr(c, s, &m.w), rot_x_tr(c, s, &m.v))
+}
+
+/// The cosine and sine of a D-H twist `α`, a multiple of a quarter turn made exact: the
+/// rounding of `π/2` leaves `cos(π/2) = 6e-17`, and [`Joint::inertia_to_parent_t`] takes a
+/// cheaper path for `c = 0` or `s = 0`, and none for `α = 0`.
+fn twist(alpha: f64) -> (f64, f64) {
+    let (s, c) = alpha.sin_cos();
+    let tiny = 8.0 * f64::EPSILON;
+    if c.abs() <= tiny {
+        (0.0, s.signum())
+    } else if s.abs() <= tiny {
+        (c.signum(), 0.0)
+    } else {
+        (c, s)
+    }
+}
+
+/// The rotation about `x` with cosine `c` and sine `s`, as a pose.
+fn pose_rot_x(c: f64, s: f64) -> Pose {
+    Pose::new(&crate::spatial::Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c), &Vec3::zeros())
+}
+
+/// A spatial inertia seen through `Rx(α)`, `R I Rᵀ` (child → parent): nothing for `α = 0`,
+/// sign changes for a quarter turn, the general conjugation otherwise. (The two special cases
+/// give the general formula's numbers: with `s = 0`, `c = 1` it returns `I`; with `c = 0` its
+/// products by `c` are zeros.)
+#[inline(always)]
+fn tilt_to_parent<T: Real>(c: f64, s: f64, i: &Sym6<T>) -> Sym6<T> {
+    if s == 0.0 && c == 1.0 {
+        *i
+    } else if c == 0.0 {
+        i.conj_rx_quarter(T::splat(s))
+    } else {
+        i.conj_rx(T::splat(c), T::splat(s))
+    }
+}
+
+/// A spatial inertia about the parent's origin, the child's at `t e_k` (`K`: 0 for x, 2 for
+/// z): nothing to do for `t = 0`.
+#[inline(always)]
+fn shift_to_parent<T: Real, const K: usize>(t: f64, i: &Sym6<T>) -> Sym6<T> {
+    if t == 0.0 {
+        *i
+    } else {
+        i.shift_axis::<K>(T::splat(t))
+    }
 }
 
 /// Motion vector through `Tx(a)`: `v + ω × (a, 0, 0)`.
@@ -212,7 +260,8 @@ impl Joint {
     /// joint, `Rx(α) Tx(a) Rz(θ) Tz(d + q)` for a prismatic one.
     /// A fixed row is the revolute one at `q = 0`.
     pub fn mdh(name: &str, kind: JointKind, a: f64, alpha: f64, d: f64, theta: f64) -> Self {
-        let base = Pose::rot_x(alpha).then(&Pose::translation(Vec3::new(a, 0.0, 0.0)));
+        let (c, s) = twist(alpha);
+        let base = pose_rot_x(c, s).then(&Pose::translation(Vec3::new(a, 0.0, 0.0)));
         match kind {
             JointKind::Fixed => Self::fixed(name, Self::mdh(name, JointKind::Revolute, a, alpha, d, theta).placement(0.0)),
             JointKind::Revolute | JointKind::Continuous => Self::general(
@@ -223,7 +272,7 @@ impl Joint {
                 theta,
                 Pose::translation(Vec3::new(0.0, 0.0, d)),
             )
-            .with_steps(Steps::Mdh { c: alpha.cos(), s: alpha.sin(), a, d }),
+            .with_steps(Steps::Mdh { c, s, a, d }),
             JointKind::Prismatic => {
                 Self::general(name, kind, base.then(&Pose::rot_z(theta)), Vec3::z(), d, Pose::identity())
             }
@@ -234,7 +283,8 @@ impl Joint {
     /// `Rz(θ) Tz(d + q) Tx(a) Rx(α)` for a prismatic one.
     /// A fixed row is the revolute one at `q = 0`.
     pub fn dh(name: &str, kind: JointKind, a: f64, alpha: f64, d: f64, theta: f64) -> Self {
-        let tail = Pose::translation(Vec3::new(a, 0.0, 0.0)).then(&Pose::rot_x(alpha));
+        let (c, s) = twist(alpha);
+        let tail = Pose::translation(Vec3::new(a, 0.0, 0.0)).then(&pose_rot_x(c, s));
         match kind {
             JointKind::Fixed => Self::fixed(name, Self::dh(name, JointKind::Revolute, a, alpha, d, theta).placement(0.0)),
             JointKind::Revolute | JointKind::Continuous => Self::general(
@@ -245,7 +295,7 @@ impl Joint {
                 theta,
                 Pose::translation(Vec3::new(0.0, 0.0, d)).then(&tail),
             )
-            .with_steps(Steps::Dh { c: alpha.cos(), s: alpha.sin(), a, d }),
+            .with_steps(Steps::Dh { c, s, a, d }),
             JointKind::Prismatic => Self::general(name, kind, Pose::rot_z(theta), Vec3::z(), d, tail),
         }
     }
@@ -384,16 +434,8 @@ impl Joint {
     pub(crate) fn inertia_to_parent_t<T: Real>(&self, x: &Xf<T>, i: &Sym6<T>) -> Sym6<T> {
         match (x, &self.steps) {
             (Xf::Rz(cz, sz), Some(steps)) => match *steps {
-                Steps::Mdh { c, s, a, d } => i
-                    .shift_axis::<2>(T::splat(d))
-                    .conj_rz(*cz, *sz)
-                    .shift_axis::<0>(T::splat(a))
-                    .conj_rx(T::splat(c), T::splat(s)),
-                Steps::Dh { c, s, a, d } => i
-                    .conj_rx(T::splat(c), T::splat(s))
-                    .shift_axis::<0>(T::splat(a))
-                    .shift_axis::<2>(T::splat(d))
-                    .conj_rz(*cz, *sz),
+                Steps::Mdh { c, s, a, d } => tilt_to_parent(c, s, &shift_to_parent::<_, 0>(a, &shift_to_parent::<_, 2>(d, i).conj_rz(*cz, *sz))),
+                Steps::Dh { c, s, a, d } => shift_to_parent::<_, 2>(d, &shift_to_parent::<_, 0>(a, &tilt_to_parent(c, s, i))).conj_rz(*cz, *sz),
             },
             _ => i.to_parent(&self.pose_t(x)),
         }

@@ -564,11 +564,22 @@ fn lane_batches_check_their_inputs() {
 #[test]
 fn dh_steps_equal_the_general_placement() {
     // a D-H row's elementary steps (motion, force, gravity and inertia transforms) against the
-    // same joint's placement as a pose
+    // same joint's placement as a pose; half the rows with the special values that the
+    // inertia's transform takes shortcuts for (a twist of a multiple of 90° given in degrees,
+    // a zero twist, a zero `a` or `d`)
     use crate::spatial::{Sym6, S6, V3};
     let mut rng = Lcg(77);
     for k in 0..200 {
-        let (a, alpha, d, theta) = (rng.uniform(-0.4, 0.4), rng.uniform(-3.0, 3.0), rng.uniform(-0.3, 0.3), rng.next());
+        let (mut a, mut alpha, mut d, theta) = (rng.uniform(-0.4, 0.4), rng.uniform(-3.0, 3.0), rng.uniform(-0.3, 0.3), rng.next());
+        if k % 4 >= 2 {
+            alpha = [0.0f64, 90.0, -90.0, 180.0, 270.0][(k / 4) % 5].to_radians();
+            if (k / 4) % 3 == 0 {
+                a = 0.0;
+            }
+            if (k / 4) % 2 == 0 {
+                d = 0.0;
+            }
+        }
         let joint = if k % 2 == 0 {
             Joint::mdh("j", JointKind::Revolute, a, alpha, d, theta)
         } else {
@@ -590,6 +601,9 @@ fn dh_steps_equal_the_general_placement() {
         let (steps, general) = (joint.inertia_to_parent_t(&x, &inertia).lane(0), inertia.to_parent(&pose).lane(0));
         assert!((steps - general).norm() < 1e-12 * general.norm(), "{steps} vs {general}");
     }
+    // a quarter twist is exact: cos(90° in radians) = 6e-17 is taken as 0
+    let r = Joint::mdh("j", JointKind::Revolute, 0.1, 90f64.to_radians(), 0.2, 0.0).placement(0.0).rotation();
+    assert_eq!(r, nalgebra::Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0));
 }
 
 /// Each row of the lanes' breakdown ([`torque_terms_rows`]) against one state's, on `rows`

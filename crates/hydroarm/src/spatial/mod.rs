@@ -516,6 +516,14 @@ impl<T: Real> M3<T> {
             [fma(s, l[1][0], c * l[2][0]), fma(s, l[1][1], c * l[2][1]), fma(s, l[1][2], c * l[2][2])],
         ])
     }
+    /// [`conj_rx`](Self::conj_rx) for a quarter turn, `c = 0` and `s = ±1`: the rows and
+    /// columns `y` and `z` swapped, four entries changing sign with `s`.
+    #[inline(always)]
+    pub fn conj_rx_quarter(&self, s: T) -> Self {
+        // R = [1 0 0; 0 0 -s; 0 s 0]: (R M Rᵀ)_ij = M with y → -s z, z → s y
+        let m = &self.0;
+        M3([[m[0][0], -(s * m[0][2]), s * m[0][1]], [-(s * m[2][0]), m[2][2], -m[2][1]], [s * m[1][0], -m[1][2], m[1][1]]])
+    }
     /// `[t e_k]× self` for the axis `k` (0: x, 2: z).
     #[inline(always)]
     fn axis_cross_mul<const K: usize>(&self, t: T) -> Self {
@@ -598,6 +606,12 @@ impl<T: Real> Sym6<T> {
     #[inline(always)]
     pub fn conj_rx(&self, c: T, s: T) -> Self {
         Sym6 { a: self.a.conj_rx(c, s), b: self.b.conj_rx(c, s), c: self.c.conj_rx(c, s) }
+    }
+    /// [`conj_rx`](Self::conj_rx) for a quarter turn (`c = 0`, `s = ±1`): no arithmetic
+    /// but four sign changes per block.
+    #[inline(always)]
+    pub fn conj_rx_quarter(&self, s: T) -> Self {
+        Sym6 { a: self.a.conj_rx_quarter(s), b: self.b.conj_rx_quarter(s), c: self.c.conj_rx_quarter(s) }
     }
     /// The inertia about the parent's origin, the child's at `t e_k` (0: x, 2: z):
     /// `C_p = C`, `B_p = B + [p]× C`, `A_p = A - B[p]× + [p]×Bᵀ - [p]× C [p]×`.
