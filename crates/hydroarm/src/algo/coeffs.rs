@@ -13,7 +13,7 @@ use crate::hydro::lumped::LumpedLanes;
 use crate::hydro::{cylinder_drag_t, lumped_damping_t, Cylinder, DragCoefficient, Fluid};
 use crate::model::{BodyDynamics, Model};
 use crate::simd::{Pair, Real};
-use crate::spatial::{mul6_by, mul6_c, mul6_lin_by, mul6_lin_c, mul_rigid, mul_rigid_c, Mat6, Sym6, M3, S6, V3};
+use crate::spatial::{mul6_by, mul6_c, mul6_lin_by, mul6_lin_c, mul_rigid, mul_rigid_c, Mat6, Sym3, Sym6, M3, S6, V3};
 
 /// The coefficients of a recursion's bodies, over [`Real`] lanes.
 pub(crate) trait Coeffs<T: Real>: Clone {
@@ -281,10 +281,14 @@ impl<T: Real> LaneCoeffs<T> {
         };
         let bodies = (0..first.dof())
             .map(|i| {
-                let sym = |f: fn(&Sym6<f64>) -> M3<f64>| m3(&|m| f(&m.bodies[i].inertia_sym));
+                let block = |f: fn(&Sym6<f64>) -> M3<f64>| m3(&|m| f(&m.bodies[i].inertia_sym));
                 LaneBody {
                     wet: first.bodies[i].wet,
-                    inertia_sym: Sym6 { a: sym(|s| s.a), b: sym(|s| s.b), c: sym(|s| s.c) },
+                    inertia_sym: Sym6 {
+                        a: Sym3::lower(&block(|s| s.a.full())),
+                        b: block(|s| s.b),
+                        c: Sym3::lower(&block(|s| s.c.full())),
+                    },
                     inertia: mat6_lanes(ms, |m| &m.bodies[i].inertia),
                     rigid: (
                         per_lane(ms, |m| m.bodies[i].rigid_body.m),

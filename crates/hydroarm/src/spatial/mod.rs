@@ -455,15 +455,87 @@ impl<T: Real> Pose<T> {
 
 
 /// A symmetric spatial inertia (rigid, composite or articulated) `I = [A B; Bᵀ C]` in 3×3
-/// blocks, `A` and `C` symmetric: `I [ω; v] = [A ω + B v; Bᵀ ω + C v]`.
+/// blocks, `A` and `C` symmetric: `I [ω; v] = [A ω + B v; Bᵀ ω + C v]`. 21 numbers.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sym6<T = f64> {
     /// Rotational block.
-    pub a: M3<T>,
+    pub a: Sym3<T>,
     /// Coupling block.
     pub b: M3<T>,
     /// Translational block.
-    pub c: M3<T>,
+    pub c: Sym3<T>,
+}
+
+/// A symmetric 3×3 matrix by its lower triangle, column by column:
+/// `[m₀₀, m₁₀, m₂₀, m₁₁, m₂₁, m₂₂]`.
+///
+/// Its products are [`M3`]'s on the mirrored matrix ([`full`](Self::full)), with the result's
+/// lower triangle kept ([`lower`](Self::lower)): inlined, the compiler drops the arithmetic
+/// of the three entries that are not kept, so each kept entry is the same expression as in
+/// the 3×3 product, and a symmetric block costs two thirds of a general one to transform,
+/// to add and to store.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sym3<T>(pub [T; 6]);
+
+impl<T: Real> Sym3<T> {
+    /// The lower triangle of `m` (taken as symmetric).
+    #[inline(always)]
+    pub fn lower(m: &M3<T>) -> Self {
+        let m = &m.0;
+        Sym3([m[0][0], m[0][1], m[0][2], m[1][1], m[1][2], m[2][2]])
+    }
+    /// The full matrix, its upper triangle mirrored from the lower.
+    #[inline(always)]
+    pub fn full(&self) -> M3<T> {
+        let [m00, m10, m20, m11, m21, m22] = self.0;
+        M3([[m00, m10, m20], [m10, m11, m21], [m20, m21, m22]])
+    }
+    /// `self x`.
+    #[inline(always)]
+    pub fn mul(&self, x: &V3<T>) -> V3<T> {
+        self.full().mul(x)
+    }
+    /// Column `j`.
+    #[inline(always)]
+    pub fn col(&self, j: usize) -> V3<T> {
+        self.full().col(j)
+    }
+    /// `self + n`.
+    #[inline(always)]
+    pub fn add(&self, n: &Self) -> Self {
+        let (m, n) = (&self.0, &n.0);
+        Sym3([m[0] + n[0], m[1] + n[1], m[2] + n[2], m[3] + n[3], m[4] + n[4], m[5] + n[5]])
+    }
+    /// `self - x xᵀ k`, with `xk = k x`.
+    #[inline(always)]
+    fn sub_outer(&self, xk: &V3<T>, x: &V3<T>) -> Self {
+        Sym3::lower(&sub_outer3(&self.full(), xk, x))
+    }
+    /// `R self Rᵀ` for `R = Rz(c, s)`.
+    #[inline(always)]
+    pub fn conj_rz(&self, c: T, s: T) -> Self {
+        Sym3::lower(&self.full().conj_rz(c, s))
+    }
+    /// `R self Rᵀ` for `R = Rx(c, s)`.
+    #[inline(always)]
+    pub fn conj_rx(&self, c: T, s: T) -> Self {
+        Sym3::lower(&self.full().conj_rx(c, s))
+    }
+    /// [`conj_rx`](Self::conj_rx) for a quarter turn (`c = 0`, `s = ±1`).
+    #[inline(always)]
+    pub fn conj_rx_quarter(&self, s: T) -> Self {
+        Sym3::lower(&self.full().conj_rx_quarter(s))
+    }
+    /// `R self Rᵀ`.
+    #[inline(always)]
+    fn conj(&self, r: &M3<T>, rt: &M3<T>) -> Self {
+        Sym3::lower(&r.matmul(&self.full()).matmul(rt))
+    }
+    /// Zero.
+    #[inline(always)]
+    pub fn zero() -> Self {
+        Sym3([T::zero(); 6])
+    }
 }
 
 impl<T: Real> M3<T> {
@@ -565,9 +637,9 @@ impl<T: Real> Sym6<T> {
     #[inline(always)]
     pub fn splat(m: &Mat6) -> Self {
         Sym6 {
-            a: M3::splat(&m.fixed_view::<3, 3>(0, 0).into_owned()),
+            a: Sym3::lower(&M3::splat(&m.fixed_view::<3, 3>(0, 0).into_owned())),
             b: M3::splat(&m.fixed_view::<3, 3>(0, 3).into_owned()),
-            c: M3::splat(&m.fixed_view::<3, 3>(3, 3).into_owned()),
+            c: Sym3::lower(&M3::splat(&m.fixed_view::<3, 3>(3, 3).into_owned())),
         }
     }
     /// `I x`.
@@ -595,7 +667,7 @@ impl<T: Real> Sym6<T> {
     #[inline(always)]
     pub fn sub_outer(&self, u: &S6<T>, k: T) -> Self {
         let uk = u.scale(k);
-        Sym6 { a: sub_outer3(&self.a, &uk.w, &u.w), b: sub_outer3(&self.b, &uk.w, &u.v), c: sub_outer3(&self.c, &uk.v, &u.v) }
+        Sym6 { a: self.a.sub_outer(&uk.w, &u.w), b: sub_outer3(&self.b, &uk.w, &u.v), c: self.c.sub_outer(&uk.v, &u.v) }
     }
     /// `R I Rᵀ` blockwise for `R = Rz(c, s)`: the inertia seen in the axes before the rotation.
     #[inline(always)]
@@ -618,32 +690,33 @@ impl<T: Real> Sym6<T> {
     #[inline(always)]
     pub fn shift_axis<const K: usize>(&self, t: T) -> Self {
         let k = self.b.mul_axis_cross::<K>(t);
-        let pc = self.c.axis_cross_mul::<K>(t);
+        let pc = self.c.full().axis_cross_mul::<K>(t);
         let pcp = pc.mul_axis_cross::<K>(t);
         // -B[p]× + [p]×Bᵀ = -(K + Kᵀ)
-        Sym6 { a: self.a.sub(&k.add(&k.transpose())).sub(&pcp), b: self.b.add(&pc), c: self.c }
+        Sym6 { a: Sym3::lower(&self.a.full().sub(&k.add(&k.transpose())).sub(&pcp)), b: self.b.add(&pc), c: self.c }
     }
     /// `Xᵀ I X` for a general pose (`x_parent = R x_child + p`).
     #[inline(always)]
     pub fn to_parent(&self, x: &Pose<T>) -> Self {
         let (r, rt) = (&x.r, x.r.transpose());
-        let (a, b, c) = (r.matmul(&self.a).matmul(&rt), r.matmul(&self.b).matmul(&rt), r.matmul(&self.c).matmul(&rt));
-        let pc = cross_cols(&x.p, &c);
+        let (a, b, c) = (self.a.conj(r, &rt).full(), r.matmul(&self.b).matmul(&rt), self.c.conj(r, &rt));
+        let pc = cross_cols(&x.p, &c.full());
         let bp = b.add(&pc);
         let cross = cross_cols(&x.p, &b.transpose());
         // - [p]× C [p]× = ([p]× ([p]× C)ᵀ)ᵀ
         let ap = a.add(&cross).add(&cross.transpose()).add(&cross_cols(&x.p, &pc.transpose()).transpose());
-        Sym6 { a: ap, b: bp, c }
+        Sym6 { a: Sym3::lower(&ap), b: bp, c }
     }
     /// Lane `k` as a 6×6 matrix.
     pub fn lane(&self, k: usize) -> Mat6 {
         let mut m = Mat6::zeros();
+        let (a, c) = (self.a.full(), self.c.full());
         for j in 0..3 {
             for i in 0..3 {
-                m[(i, j)] = self.a.0[j][i].lane(k);
+                m[(i, j)] = a.0[j][i].lane(k);
                 m[(i, j + 3)] = self.b.0[j][i].lane(k);
                 m[(j + 3, i)] = self.b.0[j][i].lane(k);
-                m[(i + 3, j + 3)] = self.c.0[j][i].lane(k);
+                m[(i + 3, j + 3)] = c.0[j][i].lane(k);
             }
         }
         m
@@ -762,14 +835,16 @@ impl<T: Real> Sym6<T> {
     /// A constant of the model in every lane.
     #[inline(always)]
     pub fn splat_c(m: &Sym6<f64>) -> Self {
-        let s = |m: &M3<f64>| M3(each3!(|j| each3!(|i| T::splat(m.0[j][i]))));
-        Sym6 { a: s(&m.a), b: s(&m.b), c: s(&m.c) }
+        let s3 = |m: &Sym3<f64>| {
+            let m = &m.0;
+            Sym3([T::splat(m[0]), T::splat(m[1]), T::splat(m[2]), T::splat(m[3]), T::splat(m[4]), T::splat(m[5])])
+        };
+        Sym6 { a: s3(&m.a), b: M3(each3!(|j| each3!(|i| T::splat(m.b.0[j][i])))), c: s3(&m.c) }
     }
     /// Zero.
     #[inline(always)]
     pub fn zero() -> Self {
-        let z = M3([[T::zero(); 3]; 3]);
-        Sym6 { a: z, b: z, c: z }
+        Sym6 { a: Sym3::zero(), b: M3([[T::zero(); 3]; 3]), c: Sym3::zero() }
     }
 }
 
@@ -827,6 +902,41 @@ mod tests {
         let want = xm.transpose() * i * xm;
         let got = Sym6::<f64>::splat(&i).to_parent(&x).lane(0);
         assert!((got - want).norm() < 1e-13 * want.norm());
+    }
+
+    #[test]
+    fn symmetric_blocks_give_the_matrix_products() {
+        // the 21-number inertia (its symmetric blocks by their lower triangles) against the
+        // 6×6 matrix it stands for
+        let m = Mat6::from_fn(|r, c| ((r * 5 + c * 4) % 13) as f64 * 0.1 - 0.6);
+        let i = m * m.transpose();
+        let sym = Sym6::<f64>::splat(&i);
+        assert_eq!(sym.lane(0), i);
+        let u = s6([0.3, -1.2, 0.7, 0.05, 2.0, -0.4]);
+        let close = |a: &Mat6, b: &Mat6| (a - b).norm() < 1e-14 * b.norm();
+        assert!((Vec6::from(sym.mul(&u)) - i * Vec6::from(u)).norm() < 1e-14 * i.norm());
+        for k in 0..6 {
+            assert_eq!(Vec6::from(sym.col(k)), i.column(k).into_owned());
+        }
+        let uv = Vec6::from(u);
+        assert!(close(&sym.sub_outer(&u, 0.25).lane(0), &(i - 0.25 * uv * uv.transpose())));
+        assert!(close(&sym.add(&sym).lane(0), &(2.0 * i)));
+        // R I Rᵀ for R = diag(Rz, Rz), diag(Rx, Rx), and a quarter turn about x both ways
+        let turn = |r: Mat3| {
+            let mut m = Mat6::zeros();
+            m.fixed_view_mut::<3, 3>(0, 0).copy_from(&r);
+            m.fixed_view_mut::<3, 3>(3, 3).copy_from(&r);
+            m
+        };
+        let (c, s) = (0.6f64, 0.8f64);
+        let rz = turn(Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0));
+        let rx = |c: f64, s: f64| turn(Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c));
+        assert!(close(&sym.conj_rz(c, s).lane(0), &(rz * i * rz.transpose())));
+        assert!(close(&sym.conj_rx(c, s).lane(0), &(rx(c, s) * i * rx(c, s).transpose())));
+        for s in [1.0, -1.0] {
+            assert_eq!(sym.conj_rx_quarter(s), sym.conj_rx(0.0, s));
+            assert!(close(&sym.conj_rx_quarter(s).lane(0), &(rx(0.0, s) * i * rx(0.0, s).transpose())));
+        }
     }
 
     #[test]
