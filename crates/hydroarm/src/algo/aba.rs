@@ -15,7 +15,7 @@ use crate::spatial::{Sym6, Vec6, S6, V3};
 
 /// The articulated-body algorithm over any [`Real`]: `data.qdd` from `(q, q̇, τ)`, with
 /// `fext(i)` the external wrench on body `i`. Fills `data.xf, v, g, current, vr, drag, c,
-/// yaba, pa, u, d, uu, a, qdd`.
+/// yaba, pa, u, d_inv, uu, a, qdd`.
 ///
 /// `armature[i]`, when given, is an inertia acting on `q̈_i` alone — an actuator's reflected
 /// rotor inertia `G² J_m` — added to the diagonal of the joint-space inertia, `(D' + diag(armature)) q̈`;
@@ -93,17 +93,17 @@ pub(crate) fn aba_t<T: Real, C: Coeffs<T>>(
     };
     for i in (0..n).rev() {
         // U_i = I^A_i S_i ;  D_i = S_iᵀ U_i + armature_i ;  u_i = τ_i - S_iᵀ p^A_i
+        // (1 / D_i kept: the last pass multiplies by it, with no division in its chain)
         let joint = &model.joints[i];
         let ui = joint.inertia_times_s_t(&data.yaba[i]);
-        let d = joint.project_t(&ui) + T::splat(armature.map_or(0.0, |a| a[i]));
+        let inv_d = T::splat(1.0) / (joint.project_t(&ui) + T::splat(armature.map_or(0.0, |a| a[i])));
         let uu = tau[off + i] - joint.project_t(&data.pa[i]);
         data.u[i] = ui;
-        data.d[i] = d;
+        data.d_inv[i] = inv_d;
         data.uu[i] = uu;
         let parent = model.parents[i];
         if parent.is_some() || floating {
             // I^a = I^A_i - U_i U_iᵀ / D_i ;  p^a = p^A_i + I^a c_i + U_i u_i / D_i
-            let inv_d = T::splat(1.0) / d;
             let ia = data.yaba[i].sub_outer(&ui, inv_d);
             let pa = data.pa[i] + ia.mul(&data.c[i]) + ui.scale(uu * inv_d);
             // I^A_λ(i) += X_iᵀ I^a X_i ;  p^A_λ(i) += X_iᵀ p^a   (a root's into the vehicle's)
@@ -133,7 +133,7 @@ pub(crate) fn aba_t<T: Real, C: Coeffs<T>>(
             Some(p) if p + 1 == i => joint.to_child_t(&data.xf[i], &a) + data.c[i],
             Some(p) => joint.to_child_t(&data.xf[i], &data.a[p]) + data.c[i],
         };
-        let qddi = (data.uu[i] - data.u[i].dot(&ap)) / data.d[i];
+        let qddi = (data.uu[i] - data.u[i].dot(&ap)) * data.d_inv[i];
         a = ap + joint.motion_t(qddi);
         data.qdd[off + i] = qddi;
         data.a[i] = a;

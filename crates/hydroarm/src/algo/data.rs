@@ -44,8 +44,8 @@ pub struct Data<T: Real = f64> {
     pub pa: Vec<S6<T>>,
     /// `U_i = I^A_i S_i` (aba); `n`.
     pub u: Vec<S6<T>>,
-    /// `D_i = S_iᵀ U_i` (aba); `n`.
-    pub d: Vec<T>,
+    /// `1 / D_i`, `D_i = S_iᵀ U_i` (aba); `n`.
+    pub d_inv: Vec<T>,
     /// `u_i = τ_i - S_iᵀ p^A_i` (aba); `n`.
     pub uu: Vec<T>,
     /// The acceleration due to `q̈` alone, `a^q_i`, and to the velocities alone, `a^v_i`
@@ -121,7 +121,7 @@ impl<T: Real> Data<T> {
             yaba: vec![Sym6::zero(); m],
             pa: s6(m),
             u: s6(m),
-            d: vec![T::zero(); m],
+            d_inv: vec![T::zero(); m],
             uu: vec![T::zero(); m],
             aq: s6(m),
             av: s6(m),
