@@ -7,11 +7,11 @@
       <inertial pos="0.24 0 0" mass="2.74" fullinertia="0.008 0.017 0.022 -0.003 0 0"/>
       <geom type="cylinder" fromto="0 0 0 0.24 0 0" size="0.045" fluidshape="ellipsoid" contype="0" conaffinity="0"/>
       <geom type="cylinder" fromto="0.24 0 0 0.24 -0.11 0" size="0.045" fluidshape="ellipsoid" contype="0" conaffinity="0"/>
-      <body name="elbow" pos="0.24 -0.11 6.735557395e-18" quat="0.7071067812 0.7071067812 0 0">
+      <body name="elbow" pos="0.24 -0.11 0" quat="0.7071067812 0.7071067812 0 0">
         <joint name="elbow" type="hinge" axis="0 0 1" pos="0 0 -0.11"/>
         <inertial pos="0 -0.1 0" mass="0.66" fullinertia="0.001 0.0003 0.001 0 0 0"/>
         <geom type="cylinder" fromto="0 0 0 0 -0.19 0" size="0.03" fluidshape="ellipsoid" contype="0" conaffinity="0"/>
-        <body name="wrist" pos="0 -0.19 1.163414459e-17" quat="0.7071067812 0.7071067812 0 0">
+        <body name="wrist" pos="0 -0.19 0" quat="0.7071067812 0.7071067812 0 0">
           <joint name="wrist" type="hinge" axis="0 0 1" pos="0 0 -0.19"/>
           <inertial pos="0 0 0.13" mass="0.7" fullinertia="0.004 0.004 0.0004 0 0 0"/>
           <geom type="cylinder" fromto="0 0 0 0 0 0.21" size="0.025" fluidshape="ellipsoid" contype="0" conaffinity="0"/>
