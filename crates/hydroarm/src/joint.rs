@@ -113,11 +113,6 @@ fn twist(alpha: f64) -> (f64, f64) {
     }
 }
 
-/// The rotation about `x` with cosine `c` and sine `s`, as a pose.
-fn pose_rot_x(c: f64, s: f64) -> Pose {
-    Pose::new(&crate::spatial::Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c), &Vec3::zeros())
-}
-
 /// A spatial inertia seen through `Rx(α)`, `R I Rᵀ` (child → parent): nothing for `α = 0`,
 /// sign changes for a quarter turn, the general conjugation otherwise. (The two special cases
 /// give the general formula's numbers: with `s = 0`, `c = 1` it returns `I`; with `c = 0` its
@@ -261,7 +256,7 @@ impl Joint {
     /// A fixed row is the revolute one at `q = 0`.
     pub fn mdh(name: &str, kind: JointKind, a: f64, alpha: f64, d: f64, theta: f64) -> Self {
         let (c, s) = twist(alpha);
-        let base = pose_rot_x(c, s).then(&Pose::translation(Vec3::new(a, 0.0, 0.0)));
+        let base = Pose::rot_x_cs(c, s).then(&Pose::translation(Vec3::new(a, 0.0, 0.0)));
         match kind {
             JointKind::Fixed => Self::fixed(name, Self::mdh(name, JointKind::Revolute, a, alpha, d, theta).placement(0.0)),
             JointKind::Revolute | JointKind::Continuous => Self::general(
@@ -284,7 +279,7 @@ impl Joint {
     /// A fixed row is the revolute one at `q = 0`.
     pub fn dh(name: &str, kind: JointKind, a: f64, alpha: f64, d: f64, theta: f64) -> Self {
         let (c, s) = twist(alpha);
-        let tail = Pose::translation(Vec3::new(a, 0.0, 0.0)).then(&pose_rot_x(c, s));
+        let tail = Pose::translation(Vec3::new(a, 0.0, 0.0)).then(&Pose::rot_x_cs(c, s));
         match kind {
             JointKind::Fixed => Self::fixed(name, Self::dh(name, JointKind::Revolute, a, alpha, d, theta).placement(0.0)),
             JointKind::Revolute | JointKind::Continuous => Self::general(
@@ -434,8 +429,16 @@ impl Joint {
     pub(crate) fn inertia_to_parent_t<T: Real>(&self, x: &Xf<T>, i: &Sym6<T>) -> Sym6<T> {
         match (x, &self.steps) {
             (Xf::Rz(cz, sz), Some(steps)) => match *steps {
-                Steps::Mdh { c, s, a, d } => tilt_to_parent(c, s, &shift_to_parent::<_, 0>(a, &shift_to_parent::<_, 2>(d, i).conj_rz(*cz, *sz))),
-                Steps::Dh { c, s, a, d } => shift_to_parent::<_, 2>(d, &shift_to_parent::<_, 0>(a, &tilt_to_parent(c, s, i))).conj_rz(*cz, *sz),
+                Steps::Mdh { c, s, a, d } => {
+                    // Tz(d), Rz(q), Tx(a), Rx(α) in turn, from the child's side
+                    let i = shift_to_parent::<_, 2>(d, i).conj_rz(*cz, *sz);
+                    tilt_to_parent(c, s, &shift_to_parent::<_, 0>(a, &i))
+                }
+                Steps::Dh { c, s, a, d } => {
+                    // Rx(α), Tx(a), Tz(d), Rz(q) in turn, from the child's side
+                    let i = shift_to_parent::<_, 0>(a, &tilt_to_parent(c, s, i));
+                    shift_to_parent::<_, 2>(d, &i).conj_rz(*cz, *sz)
+                }
             },
             _ => i.to_parent(&self.pose_t(x)),
         }

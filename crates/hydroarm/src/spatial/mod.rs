@@ -782,6 +782,10 @@ impl Pose<f64> {
     /// Pure rotation about x by `a` rad.
     pub fn rot_x(a: f64) -> Self {
         let (s, c) = a.sin_cos();
+        Pose::rot_x_cs(c, s)
+    }
+    /// Pure rotation about x with cosine `c` and sine `s`.
+    pub fn rot_x_cs(c: f64, s: f64) -> Self {
         Pose::new(&Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c), &Vec3::zeros())
     }
     /// Pure rotation about z by `a` rad.
