@@ -559,12 +559,11 @@ pub(crate) fn placements_t<T: Real>(joints: &[Joint], q: &[T], xf: &mut [Xf<T>])
     let (q, xf) = (&q[..joints.len()], &mut xf[..joints.len()]);
     const W: usize = 4;
     for ((joints, xf), q) in joints.chunks(W).zip(xf.chunks_mut(W)).zip(q.chunks(W)) {
-        let mut angle = [0.0; W];
-        for ((a, joint), &qi) in angle.iter_mut().zip(joints).zip(q) {
-            if joint.kind.turns() {
-                *a = qi.lane(0) + joint.offset;
-            }
-        }
+        // the angles gathered lane by lane in registers (a vector loaded from scalars just
+        // stored waits for the stores to retire: store forwarding fails)
+        let m = joints.len();
+        let angle: [f64; W] =
+            std::array::from_fn(|k| if k < m && joints[k].kind.turns() { q[k].lane(0) + joints[k].offset } else { 0.0 });
         let (s, c) = math::sin_cos(angle);
         for (k, ((joint, x), &qi)) in joints.iter().zip(xf.iter_mut()).zip(q).enumerate() {
             let (s, c) = if joint.kind.turns() { (T::splat(s[k]), T::splat(c[k])) } else { (T::zero(), T::splat(1.0)) };

@@ -305,6 +305,10 @@ pub fn cylinder_drag_t<T: Real>(cyl: &Cylinder, vr: &S6<T>, density: f64, nu: f6
 /// Lanes of one [`DragPack`] group.
 type PackLanes = F64x4;
 
+/// A [`DragPack`] group: each lane's body, the number of lanes in use and their geometry
+/// (unused lanes repeat the last cylinder), and whether any has axial friction.
+type PackGroup = ([usize; 4], usize, CylLanes<PackLanes>, bool);
+
 /// A set of cylinders, each fixed in a body, packed for their drag in SIMD lanes: for one
 /// state, the cylinders of fixed `Cd` four at a time (those of different bodies side by
 /// side); for a batch whose lanes are states, two at a time. The kernel sees cylinders and
@@ -313,7 +317,7 @@ type PackLanes = F64x4;
 pub struct DragPack {
     /// Groups of up to four cylinders: each lane's body, the number of lanes in use and
     /// their geometry (unused lanes repeat the last cylinder).
-    groups: Vec<([usize; 4], usize, CylLanes<PackLanes>, bool)>,
+    groups: Vec<PackGroup>,
     /// `(body, cylinder)` of fixed `Cd`.
     fixed: Vec<(usize, Cylinder)>,
     /// `(body, cylinder)` whose `Cd` follows the Reynolds number.
@@ -371,6 +375,7 @@ impl DragPack {
     /// `out[i] = ` the drag wrench on body `i` of one state, given each body's velocity
     /// relative to the fluid `vr[i]`: the cylinders of all bodies four at a time in SIMD
     /// lanes where the CPU has them, else one by one.
+    #[inline(always)]
     pub fn drag<T: Real>(&self, vr: &[S6<T>], out: &mut [S6<T>]) {
         debug_assert_eq!(T::LANES, 1);
         let (rho, nu) = (self.density, self.viscosity);
@@ -378,25 +383,14 @@ impl DragPack {
             *o = S6::zero();
         }
         if has_avx2_fma() {
-            for (bodies, count, geom, axial) in &self.groups {
-                let mut v = [PackLanes::zero(); 6];
-                for (c, vc) in v.iter_mut().enumerate() {
-                    *vc = PackLanes::from_fn(|k| vr[bodies[k]].get(c).lane(0));
-                }
-                let v = S6::from_array(v);
+            for group in &self.groups {
                 // SAFETY: `has_avx2_fma` checked the CPU features.
                 #[cfg(target_arch = "x86_64")]
-                let d = unsafe { pack_group_avx2(geom, *axial, &v) };
+                unsafe {
+                    add_group_avx2(group, vr, out)
+                };
                 #[cfg(not(target_arch = "x86_64"))]
-                let d = fixed_cd_drag(geom, *axial, &v);
-                let d = d.to_array();
-                for (k, &i) in bodies.iter().enumerate().take(*count) {
-                    let mut o = out[i].to_array();
-                    for (o, dc) in o.iter_mut().zip(&d) {
-                        *o += T::splat(dc.lane(k));
-                    }
-                    out[i] = S6::from_array(o);
-                }
+                add_group(group, vr, out);
             }
         } else {
             for (i, c) in &self.fixed {
@@ -428,10 +422,35 @@ pub(crate) fn add_pair_drag<T: Real>(g: &CylLanes<Pair<T>>, axial: bool, (i, j):
     out[j] += db;
 }
 
+/// `out[i] += ` the drag of a [`DragPack`] group's cylinders on their bodies `i`, from the
+/// bodies' velocities `vr` (one state): the lanes' velocities gathered, the kernel on them,
+/// each lane in use added to its body.
+#[inline(always)]
+fn add_group<T: Real>((bodies, count, geom, axial): &PackGroup, vr: &[S6<T>], out: &mut [S6<T>]) {
+    let mut v = [PackLanes::zero(); 6];
+    for (c, vc) in v.iter_mut().enumerate() {
+        *vc = PackLanes::from_fn(|k| vr[bodies[k]].get(c).lane(0));
+    }
+    let d = fixed_cd_drag(geom, *axial, &S6::from_array(v)).to_array();
+    for (k, &i) in bodies.iter().enumerate().take(*count) {
+        let mut o = out[i].to_array();
+        for (o, dc) in o.iter_mut().zip(&d) {
+            *o += T::splat(dc.lane(k));
+        }
+        out[i] = S6::from_array(o);
+    }
+}
+
+/// [`add_group`] compiled with AVX2: the gather, the kernel and the sums in one function, so
+/// that the lanes pass between them in registers (a vector built on the stack by one
+/// function and loaded by the next waits for the stores).
+///
+/// # Safety
+/// The CPU must run AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn pack_group_avx2(geom: &CylLanes<PackLanes>, axial: bool, vr: &S6<PackLanes>) -> S6<PackLanes> {
-    fixed_cd_drag(geom, axial, vr)
+unsafe fn add_group_avx2<T: Real>(group: &PackGroup, vr: &[S6<T>], out: &mut [S6<T>]) {
+    add_group(group, vr, out)
 }
 
 #[cfg(test)]
