@@ -6,7 +6,8 @@
 //! - `vehicle`: `bluerov2_alpha5` in sea water, 10 s at 1 kHz, RK4, the arm tracking its
 //!   built-in sines and the vehicle station keeping (`benches/bench_vehicle.py`'s run).
 //!
-//! `BENCH_ONLY=seed|vehicle` runs one, `BENCH_REPS=<n>` sets the count (best of them). Under
+//! `BENCH_ONLY=seed|vehicle` runs one, `BENCH_RECORD=true|false` only the runs with the
+//! breakdown or without, `BENCH_REPS=<n>` sets the count (best of them). Under
 //! `valgrind --tool=callgrind` or `perf record` (with `BENCH_REPS=1`) it shows where a step's
 //! time goes.
 
@@ -18,6 +19,7 @@ use hydroarm::sim::VehicleMode;
 fn main() {
     let reps = std::env::var("BENCH_REPS").ok().and_then(|r| r.parse().ok()).unwrap_or(20);
     let only = std::env::var("BENCH_ONLY").ok();
+    let record_only: Option<bool> = std::env::var("BENCH_RECORD").ok().and_then(|r| r.parse().ok());
     for (label, source) in [("seed", "lin2010"), ("vehicle", "bluerov2_alpha5")] {
         if only.as_deref().is_some_and(|o| o != label) {
             continue;
@@ -33,6 +35,9 @@ fn main() {
             v.mode = VehicleMode::StationKeeping;
         }
         for record in [true, false] {
+            if record_only.is_some_and(|r| r != record) {
+                continue;
+            }
             sim.record_terms = record;
             let best = (0..reps)
                 .map(|_| {

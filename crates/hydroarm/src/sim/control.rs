@@ -338,12 +338,10 @@ impl Ahead {
         let n = self.n;
         self.first = j0;
         let rows = (self.last.div_ceil(self.ticks) + 1 - j0).min(AHEAD_TICKS);
-        for r in 0..rows {
-            // the tick's time as the loop writes it, `k · dt`, then half a period on
-            let t = ((j0 + r) * self.ticks).min(self.last) as f64 * self.dt;
-            let s = r * n..(r + 1) * n;
-            reference.eval(t + 0.5 * self.period, &mut self.q[s.clone()], &mut self.qd[s.clone()], &mut self.qdd[s]);
-        }
+        // each tick's time as the loop writes it, `k · dt`, then half a period on
+        let times: Vec<f64> = (0..rows).map(|r| ((j0 + r) * self.ticks).min(self.last) as f64 * self.dt + 0.5 * self.period).collect();
+        let s = ..rows * n;
+        reference.eval_rows(&times, &mut self.q[s], &mut self.qd[s], &mut self.qdd[s]);
         if let Some(model) = model {
             let s = ..rows * n;
             // four lanes where the CPU has AVX2, as the breakdown's blocks take (bursts of

@@ -13,7 +13,8 @@ pub(crate) trait Rhs<T: Real = f64> {
 
 /// Workspace of the classical fourth-order Runge–Kutta step.
 pub(crate) struct Rk4<T: Real = f64> {
-    k: [Vec<T>; 4],
+    /// `k2, k3, k4` (`k1` is the caller's `f0`).
+    k: [Vec<T>; 3],
     tmp: Vec<T>,
 }
 
@@ -27,9 +28,9 @@ impl<T: Real> Rk4<T> {
     /// `k3 = f(y + h/2 k2)`, `k4 = f(y + h k3)`.
     #[inline(always)]
     pub fn step(&mut self, f: &mut impl Rhs<T>, y: &mut [T], f0: &[T], h: f64) {
-        let [k1, k2, k3, k4] = &mut self.k;
+        let [k2, k3, k4] = &mut self.k;
         let tmp = &mut self.tmp;
-        k1.copy_from_slice(f0);
+        let k1 = f0;
         for j in 0..y.len() {
             tmp[j] = y[j] + k1[j].scale(0.5 * h);
         }

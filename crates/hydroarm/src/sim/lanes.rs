@@ -176,7 +176,7 @@ impl<T: Real> LaneSines<T> {
     #[inline(always)]
     fn eval(&self, t: f64, q: &mut [T], qd: &mut [T], qdd: &mut [T]) {
         for (i, terms) in self.terms.iter().enumerate() {
-            (q[i], qd[i], qdd[i]) = sum_of_sines(self.offset[i], terms.iter().copied(), t);
+            (q[i], qd[i], qdd[i]) = sum_of_sines(self.offset[i], terms.iter().copied(), T::splat(t));
         }
     }
 }

@@ -47,6 +47,7 @@ use crate::algo::Data;
 use crate::model::Model;
 use crate::simd::Real;
 use control::{Ahead, ControllerState};
+use reference::SampleRefs;
 use kernels::Kernels;
 use integrate::{Dopri5, Rhs, Rk4};
 
@@ -388,8 +389,11 @@ impl<T: Real, C: Coeffs<T>> Rhs<T> for Plant<'_, T, C> {
             self.tau[i] = self.u[i] - self.actuators[i].friction(qd[i]);
         }
         self.kernels.aba(self.model, &mut self.data, q, qd, &self.tau, Some(&self.armature));
-        dy[..n].copy_from_slice(qd);
-        dy[n..].copy_from_slice(&self.data.qdd[..n]);
+        // (indexed: a few numbers, where `copy_from_slice`'s call into memcpy costs more)
+        for i in 0..n {
+            dy[i] = qd[i];
+            dy[n + i] = self.data.qdd[i];
+        }
     }
 }
 
@@ -471,6 +475,7 @@ fn simulate_fixed(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn
     let mut terms = sim.record_terms.then(|| Breakdown::new(model));
     let (mut qr, mut qdr, mut qddr) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut ahead = Ahead::new(n, sim.dt, ticks, samples);
+    let mut refs = SampleRefs::new(n, sim.dt);
     let mut y = vec![0.0; 2 * n];
     match &sim.initial {
         Some((q0, qd0)) => {
@@ -498,10 +503,10 @@ fn simulate_fixed(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn
     loop {
         // the tick at t_k: demand from the state and the reference, then the drives' limits
         let t = k as f64 * sim.dt;
-        sim.reference.eval(t, &mut qr, &mut qdr, &mut qddr);
+        let r = refs.at(&sim.reference, k);
         let tick = ahead.at(k, &sim.reference, ctl.feedforward_model(), &sim.actuators);
         let (q, qd) = y.split_at(n);
-        ctl.command(q, qd, (&qr, &qdr, &qddr), tick.feedforward(), &sim.actuators, period, &mut demand);
+        ctl.command(q, qd, r, tick.feedforward(), &sim.actuators, period, &mut demand);
         for i in 0..n {
             plant.u[i] = sim.actuators[i].limit(demand[i], qd[i]);
         }
@@ -511,7 +516,7 @@ fn simulate_fixed(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn
                 message: format!("the torque of joint {} '{}' is not finite", i + 1, model.joints[i].name),
             });
         }
-        record(model, sim, &mut plant, &mut out, terms.as_mut(), t, &y, (&qr, &qdr, &qddr), &mut f0)?;
+        record(model, sim, &mut plant, &mut out, terms.as_mut(), t, &y, r, &mut f0)?;
         if k + 1 >= samples {
             break;
         }
@@ -528,8 +533,8 @@ fn simulate_fixed(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn
                     }
                     if j + 1 < last {
                         // (not at the interval's end: the next tick records it, with its new command)
-                        sim.reference.eval(tj, &mut qr, &mut qdr, &mut qddr);
-                        record(model, sim, &mut plant, &mut out, terms.as_mut(), tj, &y, (&qr, &qdr, &qddr), &mut f0)?;
+                        let r = refs.at(&sim.reference, j + 1);
+                        record(model, sim, &mut plant, &mut out, terms.as_mut(), tj, &y, r, &mut f0)?;
                     }
                 }
             }
@@ -611,9 +616,14 @@ impl Breakdown {
     /// into `terms` (the joints' entries of each part, [`TERM_NAMES`]' order).
     pub(crate) fn push(&mut self, model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: &mut [Vec<f64>]) {
         let (nq, nv, r) = (model.nq(), model.nv(), self.rows);
-        self.q[r * nq..(r + 1) * nq].copy_from_slice(q);
-        self.qd[r * nv..(r + 1) * nv].copy_from_slice(qd);
-        self.qdd[r * nv..(r + 1) * nv].copy_from_slice(qdd);
+        // (indexed, as in `Plant::eval`)
+        for j in 0..nq {
+            self.q[r * nq + j] = q[j];
+        }
+        for j in 0..nv {
+            self.qd[r * nv + j] = qd[j];
+            self.qdd[r * nv + j] = qdd[j];
+        }
         self.rows += 1;
         if self.rows == BREAKDOWN_ROWS {
             self.flush(model, terms);
@@ -631,10 +641,33 @@ impl Breakdown {
         torque_terms_rows(model, &mut self.work, &self.q[..r * nq], &self.qd[..r * nv], &self.qdd[..r * nv], parts);
         for row in parts.chunks_exact(m) {
             for (k, p) in row.chunks_exact(nv).enumerate() {
-                terms[k].extend_from_slice(&p[nv - n..]);
+                push_few(&mut terms[k], &p[nv - n..]);
             }
         }
         self.rows = 0;
+    }
+}
+
+/// `v.extend_from_slice(x)` for the few numbers of one sample: up to eight as a copy of a
+/// size known at compile time, which the compiler writes as moves (a call into memcpy, for
+/// three numbers, costs more than the copy).
+#[inline(always)]
+pub(crate) fn push_few(v: &mut Vec<f64>, x: &[f64]) {
+    #[inline(always)]
+    fn fixed<const N: usize>(v: &mut Vec<f64>, x: &[f64]) {
+        let x: &[f64; N] = x.try_into().expect("N is the length");
+        v.extend_from_slice(x);
+    }
+    match x.len() {
+        1 => fixed::<1>(v, x),
+        2 => fixed::<2>(v, x),
+        3 => fixed::<3>(v, x),
+        4 => fixed::<4>(v, x),
+        5 => fixed::<5>(v, x),
+        6 => fixed::<6>(v, x),
+        7 => fixed::<7>(v, x),
+        8 => fixed::<8>(v, x),
+        _ => v.extend_from_slice(x),
     }
 }
 
@@ -668,13 +701,12 @@ fn record(
         });
     }
     out.t.push(t);
-    out.q.extend_from_slice(q);
-    out.qd.extend_from_slice(qd);
-    out.qdd.extend_from_slice(qdd);
-    out.tau.extend_from_slice(&plant.u);
-    out.q_ref.extend_from_slice(qr);
-    out.qd_ref.extend_from_slice(qdr);
-    out.qdd_ref.extend_from_slice(qddr);
+    for (v, x) in [(&mut out.q, q), (&mut out.qd, qd), (&mut out.qdd, qdd), (&mut out.tau, &plant.u)] {
+        push_few(v, x);
+    }
+    for (v, x) in [(&mut out.q_ref, qr), (&mut out.qd_ref, qdr), (&mut out.qdd_ref, qddr)] {
+        push_few(v, x);
+    }
     if let Some(terms) = terms {
         // τ = Σ_k τ^k(q, q̇, q̈) + G² J_m q̈ + τ_f(q̇)
         terms.push(model, q, qd, qdd, &mut out.terms);

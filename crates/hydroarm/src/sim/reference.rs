@@ -1,14 +1,15 @@
 //! Joint references `q_ref(t)` with their first two derivatives (the feedforward needs `q̈_ref`).
 
 use crate::error::{Error, Result};
-use crate::simd::Real;
+use crate::simd::{F64x2, Real};
+#[cfg(target_arch = "x86_64")]
+use crate::simd::F64x4;
 
 /// `q = c + Σ A sin(ω t + φ)`, `q̇ = Σ A ω cos(ω t + φ)`, `q̈ = -Σ A ω² sin(ω t + φ)` of the
 /// terms `(A, ω, φ)`, for one reference or a reference per lane ([`super::lanes`]): one
 /// arithmetic, so lanes and single runs follow the same reference.
 #[inline(always)]
-pub(crate) fn sum_of_sines<T: Real>(offset: T, terms: impl Iterator<Item = (T, T, T)>, t: f64) -> (T, T, T) {
-    let t = T::splat(t);
+pub(crate) fn sum_of_sines<T: Real>(offset: T, terms: impl Iterator<Item = (T, T, T)>, t: T) -> (T, T, T) {
     let (mut p, mut v, mut a) = (offset, T::zero(), T::zero());
     for (amp, w, phase) in terms {
         let (sn, cs) = (w * t + phase).sin_cos();
@@ -229,6 +230,26 @@ impl Reference {
         }
     }
 
+    /// [`Reference::eval`] at each of `times`, into rows of `dof` (`times.len() × dof`, row
+    /// by row): sums of sines a time per SIMD lane, four at a time with AVX2, else two (the
+    /// same arithmetic lane by lane as one time's: the same bits), anything else time by time.
+    pub fn eval_rows(&self, times: &[f64], q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+        let n = self.dof();
+        debug_assert!(q.len() == times.len() * n && qd.len() == q.len() && qdd.len() == q.len());
+        if let Reference::Sines { offset, terms } = self {
+            #[cfg(target_arch = "x86_64")]
+            if crate::simd::dispatch::has_avx2_fma() {
+                // SAFETY: the CPU runs AVX2 and FMA.
+                return unsafe { sines_rows_avx2(offset, terms, times, q, qd, qdd) };
+            }
+            return sines_rows::<F64x2>(offset, terms, times, q, qd, qdd);
+        }
+        for (r, &t) in times.iter().enumerate() {
+            let s = r * n..(r + 1) * n;
+            self.eval(t, &mut q[s.clone()], &mut qd[s.clone()], &mut qdd[s]);
+        }
+    }
+
     /// `q_ref, q̇_ref, q̈_ref` at time `t`, written into the three slices (length `dof`).
     pub fn eval(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
         match self {
@@ -264,5 +285,74 @@ impl Reference {
                 }
             }
         }
+    }
+}
+
+/// [`Reference::eval_rows`] of sums of sines at `T::LANES` times at once (the last group
+/// padded with the last time).
+#[inline(always)]
+fn sines_rows<T: Real>(offset: &[f64], terms: &[Vec<Sine>], times: &[f64], q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+    let n = offset.len();
+    let rows = times.len();
+    for r0 in (0..rows).step_by(T::LANES) {
+        let t = T::from_fn(|k| times[(r0 + k).min(rows - 1)]);
+        for i in 0..n {
+            let sines = terms[i].iter().map(|s| (T::splat(s.amplitude), T::splat(std::f64::consts::TAU * s.frequency), T::splat(s.phase)));
+            let (p, v, a) = sum_of_sines(T::splat(offset[i]), sines, t);
+            for k in 0..T::LANES.min(rows - r0) {
+                let j = (r0 + k) * n + i;
+                (q[j], qd[j], qdd[j]) = (p.lane(k), v.lane(k), a.lane(k));
+            }
+        }
+    }
+}
+
+/// [`sines_rows`] in four lanes, compiled with AVX2.
+///
+/// # Safety
+/// The CPU must run AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn sines_rows_avx2(offset: &[f64], terms: &[Vec<Sine>], times: &[f64], q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+    sines_rows::<F64x4>(offset, terms, times, q, qd, qdd)
+}
+
+/// Samples per block of [`SampleRefs`].
+const SAMPLE_BLOCK: usize = 128;
+
+/// A run's reference at its samples `t_k = k · dt`, a block of samples at a time
+/// ([`Reference::eval_rows`]: for sums of sines, a sample per SIMD lane).
+pub(crate) struct SampleRefs {
+    n: usize,
+    dt: f64,
+    /// The block's first sample (`usize::MAX` before the first block) and its size.
+    first: usize,
+    len: usize,
+    times: Vec<f64>,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+}
+
+impl SampleRefs {
+    /// For a reference of `n` joints sampled every `dt` s.
+    pub(crate) fn new(n: usize, dt: f64) -> SampleRefs {
+        let z = || vec![0.0; SAMPLE_BLOCK * n];
+        SampleRefs { n, dt, first: usize::MAX, len: 0, times: vec![0.0; SAMPLE_BLOCK], q: z(), qd: z(), qdd: z() }
+    }
+
+    /// `(q_ref, q̇_ref, q̈_ref)` at sample `k`, as `reference.eval(k as f64 * dt)` gives them.
+    #[inline]
+    pub(crate) fn at(&mut self, reference: &Reference, k: usize) -> (&[f64], &[f64], &[f64]) {
+        if self.first == usize::MAX || k < self.first || k >= self.first + self.len {
+            self.first = k;
+            self.len = SAMPLE_BLOCK;
+            for (j, t) in self.times.iter_mut().enumerate() {
+                *t = (k + j) as f64 * self.dt;
+            }
+            reference.eval_rows(&self.times, &mut self.q, &mut self.qd, &mut self.qdd);
+        }
+        let r = (k - self.first) * self.n..(k - self.first + 1) * self.n;
+        (&self.q[r.clone()], &self.qd[r.clone()], &self.qdd[r])
     }
 }

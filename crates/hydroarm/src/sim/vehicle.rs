@@ -31,9 +31,10 @@
 use nalgebra::{DMatrix, DVector, DVectorView, DVectorViewMut};
 
 use super::control::{Ahead, ControllerState};
+use super::reference::SampleRefs;
 use super::kernels::Kernels;
 use super::integrate::{Dopri5, Rhs, Rk4};
-use super::{Actuator, Breakdown, Integrator, Simulation, Trajectory};
+use super::{push_few, Actuator, Breakdown, Integrator, Simulation, Trajectory};
 use crate::algo::aba::aba_unchecked;
 use crate::algo::floating::base_pose;
 use crate::algo::kinematics::base_gravity;
@@ -492,6 +493,7 @@ pub(crate) fn simulate_vehicle(
     let mut y = vec![0.0; dim];
     let (mut qr, mut qdr, mut qddr) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut ahead = Ahead::new(n, sim.dt, ticks, samples);
+    let mut refs = SampleRefs::new(n, sim.dt);
     match &sim.initial {
         Some((q0, qd0)) => {
             y[6..6 + n].copy_from_slice(q0);
@@ -532,10 +534,10 @@ pub(crate) fn simulate_vehicle(
         // the chart moves to the vehicle's pose at each tick
         plant.chart.recentre(&mut y);
         plant.chart.point(&y, n, &mut q);
-        sim.reference.eval(t, &mut qr, &mut qdr, &mut qddr);
+        let r = refs.at(&sim.reference, k);
         let tick = ahead.at(k, &sim.reference, ctl.feedforward_model(), &sim.actuators);
         v.copy_from_slice(&y[6 + n..12 + 2 * n]);
-        ctl.command(&q[7..], &v[6..], (&qr, &qdr, &qddr), tick.feedforward(), &sim.actuators, period, &mut demand);
+        ctl.command(&q[7..], &v[6..], r, tick.feedforward(), &sim.actuators, period, &mut demand);
         for i in 0..n {
             plant.u[i] = sim.actuators[i].limit(demand[i], v[6 + i]);
         }
@@ -553,7 +555,7 @@ pub(crate) fn simulate_vehicle(
             // deliver the first command already (not nothing, which would drop it at the start)
             y[12 + 2 * n..].copy_from_slice(&plant.cmd);
         }
-        record(&mut plant, sim, &mut out, &mut vout, &vc, t, &y, (&qr, &qdr, &qddr), &wrench, &mut f0, terms.as_mut())?;
+        record(&mut plant, sim, &mut out, &mut vout, &vc, t, &y, r, &wrench, &mut f0, terms.as_mut())?;
         if k + 1 >= samples {
             break;
         }
@@ -566,8 +568,8 @@ pub(crate) fn simulate_vehicle(
                     let tj = (j + 1) as f64 * sim.dt;
                     check_finite(tj, &y)?;
                     if j + 1 < last {
-                        sim.reference.eval(tj, &mut qr, &mut qdr, &mut qddr);
-                        record(&mut plant, sim, &mut out, &mut vout, &vc, tj, &y, (&qr, &qdr, &qddr), &wrench, &mut f0, terms.as_mut())?;
+                        let r = refs.at(&sim.reference, j + 1);
+                        record(&mut plant, sim, &mut out, &mut vout, &vc, tj, &y, r, &wrench, &mut f0, terms.as_mut())?;
                     }
                 }
             }
@@ -638,20 +640,20 @@ fn record(
     let v = &y[6 + n..12 + 2 * n];
     let q = &plant.q;
     out.t.push(t);
-    out.q.extend_from_slice(&q[7..]);
-    out.qd.extend_from_slice(&v[6..]);
-    out.qdd.extend_from_slice(&acc[6..]);
-    out.tau.extend_from_slice(&plant.u);
-    out.q_ref.extend_from_slice(qr);
-    out.qd_ref.extend_from_slice(qdr);
-    out.qdd_ref.extend_from_slice(qddr);
-    vout.pose.extend_from_slice(&q[..7]);
-    vout.velocity.extend_from_slice(&v[..6]);
-    vout.error.extend_from_slice(&vc.error(q));
-    vout.demand.extend_from_slice(demand);
-    vout.delivered.extend_from_slice(&plant.tau[..6]);
+    push_few(&mut out.q, &q[7..]);
+    push_few(&mut out.qd, &v[6..]);
+    push_few(&mut out.qdd, &acc[6..]);
+    push_few(&mut out.tau, &plant.u);
+    push_few(&mut out.q_ref, qr);
+    push_few(&mut out.qd_ref, qdr);
+    push_few(&mut out.qdd_ref, qddr);
+    push_few(&mut vout.pose, &q[..7]);
+    push_few(&mut vout.velocity, &v[..6]);
+    push_few(&mut vout.error, &vc.error(q));
+    push_few(&mut vout.demand, demand);
+    push_few(&mut vout.delivered, &plant.tau[..6]);
     if !plant.thrusters.is_empty() {
-        vout.thrust.extend_from_slice(plant.thrusts(y));
+        push_few(&mut vout.thrust, plant.thrusts(y));
     }
     if let Some(terms) = terms {
         // the joints' entries of the floating breakdown
