@@ -178,9 +178,10 @@ fn rigid_force<T: Real>(r: &RigidInertia, a: &S6<T>, v: &S6<T>) -> S6<T> {
 /// A body's force split by physical origin, in the order of
 /// [`TERM_NAMES`](super::TERM_NAMES), from its velocity `v`, its accelerations due to `q̈`
 /// (`aq`) and to the velocities (`av`), gravity `g`, the current `u` and the drag `drag`
-/// (all body coordinates): the rigid link's `I a^q` and `I a^v + v ×* I v`, its weight, its
-/// buoyancy, the added mass's `M_A (a + v ×m c) + v_r ×* (M_A v_r)`, the drag, and the
-/// payload's inertia, weight and buoyancy. They sum to what RNEA's body force is.
+/// (all body coordinates; `u` is `None` in still water, where `v_r = v`): the rigid link's
+/// `I a^q` and `I a^v + v ×* I v`, its weight, its buoyancy, the added mass's
+/// `M_A (a + v ×m c) + v_r ×* (M_A v_r)`, the drag, and the payload's inertia, weight and
+/// buoyancy. They sum to what RNEA's body force is.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn body_parts_t<T: Real>(
@@ -189,17 +190,20 @@ pub(crate) fn body_parts_t<T: Real>(
     aq: &S6<T>,
     av: &S6<T>,
     g: &V3<T>,
-    u: &V3<T>,
+    u: Option<&V3<T>>,
     drag: &S6<T>,
 ) -> [S6<T>; 7] {
     let a = *aq + *av;
-    let vr = S6::new(v.w, v.v - *u);
     let lr = &body.link_rigid;
     let link_coriolis = v.cross_force_add(&mul_rigid_c(lr, v), &mul_rigid_c(lr, av));
-    let added = if body.wet {
-        vr.cross_force_add(&mul6_c(&body.added, &vr), &(mul6_c(&body.added, &a) + mul6_lin_c(&body.added, &v.w.cross(u))))
-    } else {
-        S6::zero()
+    let added = match (body.wet, u) {
+        (false, _) => S6::zero(),
+        (true, Some(u)) => {
+            let vr = S6::new(v.w, v.v - *u);
+            vr.cross_force_add(&mul6_c(&body.added, &vr), &(mul6_c(&body.added, &a) + mul6_lin_c(&body.added, &v.w.cross(u))))
+        }
+        // still water: v_r = v and no current term
+        (true, None) => v.cross_force_add(&mul6_c(&body.added, v), &mul6_c(&body.added, &a)),
     };
     // (only the payload's body holds a mass there)
     let payload = if body.payload_rigid.m > 0.0 {

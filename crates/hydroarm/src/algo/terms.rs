@@ -201,6 +201,8 @@ fn terms_parts<T: Real>(model: &Model, data: &mut Data<T>, qd: &[T], qdd: &[T], 
     // a floating base's acceleration a_0 (given) belongs with q̈'s part
     let a0 = if off > 0 { from_free_flyer(&qdd[..6]) } else { S6::zero() };
     let (qd, qdd) = (&qd[off..], &qdd[off..]);
+    // still water, fixed base: no current in any body's axes
+    let still = !model.floating() && base_current(model).is_none();
     for i in 0..n {
         // a^q_i = X a^q_λ + S q̈ ;  a^v_i = X a^v_λ + v_i ×m S q̇   (λ of a root: a^q_0 = a_0, a^v_0 = 0)
         let joint = &model.joints[i];
@@ -213,14 +215,14 @@ fn terms_parts<T: Real>(model: &Model, data: &mut Data<T>, qd: &[T], qdd: &[T], 
         data.aq[i] = aq;
         data.av[i] = av;
         data.parts[i] =
-            body_parts_t(&model.bodies[i], &data.v[i], &aq, &av, &data.g[i], &data.current[i], &data.drag[i]);
+            body_parts_t(&model.bodies[i], &data.v[i], &aq, &av, &data.g[i], (!still).then_some(&data.current[i]), &data.drag[i]);
     }
     // the vehicle's own parts, with its drag
     let mut base_parts = [S6::zero(); 7];
     if let Some(vehicle) = &model.vehicle {
         let (v0, g0, u0) = (data.base_v, data.base_g, data.base_u);
         let drag0 = -vehicle_force_t(model, &vehicle.body, &v0, Some(&u0), &g0, DRAG, None);
-        base_parts = body_parts_t(&vehicle.body, &v0, &a0, &S6::zero(), &g0, &u0, &drag0);
+        base_parts = body_parts_t(&vehicle.body, &v0, &a0, &S6::zero(), &g0, Some(&u0), &drag0);
     }
     for i in (0..n).rev() {
         // τ^k_i = S_iᵀ f^k_i ;  f^k_λ(i) += X_iᵀ f^k_i, for each part k

@@ -122,7 +122,8 @@ pub(crate) fn strip_moments_t<T: Real>(a: &V3<T>, b: &V3<T>, l: T, inv_l: T) -> 
     let inv_c = T::splat(1.0) / c;
     let ab = a.dot(b);
     let s0 = -(ab * inv_c);
-    let h2 = a.cross(b).norm2() * inv_c * inv_c;
+    let q2 = a.cross(b).norm2(); // c² h²
+    let h2 = q2 * inv_c * inv_c;
     // the branch point s₀ + i h mapped to [-1, 1]: outside a rule's Bernstein ellipse
     // (x²/α² + y²/β² ≥ 1) the rule is exact to rounding
     let x = fma(T::splat(2.0) * s0, inv_l, T::splat(-1.0));
@@ -154,24 +155,32 @@ pub(crate) fn strip_moments_t<T: Real>(a: &V3<T>, b: &V3<T>, l: T, inv_l: T) -> 
     }
     // Closed form in t = s - s₀, t ∈ [t₀, t₁] = [-s₀, L - s₀]; |A + sB| = √c r(t), r = √(t² + h²)
     let (t0, t1) = (-s0, l - s0);
-    let (r0, r1) = (fma(t0, t0, h2).sqrt(), fma(t1, t1, h2).sqrt());
     // ∫ r dt = ½ [t r]  + ½ h² (asinh(t₁/h) - asinh(t₀/h)), the asinh difference as one log of
     // a ratio of sums of positive terms (asinh(t/h) = ±ln((|t| + r)/h)); below h² = 1e-300 the
-    // log term is under 1e-297 and dropped
-    let right = t0.ge(zero); // the whole cylinder past the point of least speed
-    let left = t1.le(zero); // the whole cylinder before it
-    let num = T::select(right, t1 + r1, T::select(left, r0 - t0, (t1 + r1) * (r0 - t0)));
-    let den = T::select(right, t0 + r0, T::select(left, r1 - t1, h2));
+    // log term is under 1e-297 and dropped. The ratio is taken from c t = A·B + s c,
+    // c r = √c |A + sB| and c² h² = |A × B|², which wait for no division: the logarithm is the
+    // longest chain of the kernel, and it starts as soon as the norms are known.
+    let sc = c.sqrt();
+    let (na, nal) = (aa.sqrt(), b.scale_add(l, a).norm2().sqrt());
+    let ct1 = fma(l, c, ab);
+    let right = ab.ge(zero); // the whole cylinder past the point of least speed (t₀ ≥ 0)
+    let left = ct1.le(zero); // the whole cylinder before it (t₁ ≤ 0)
+    let up = fma(sc, nal, ct1); // c (t₁ + r₁)
+    let lo = fma(sc, na, -ab); // c (r₀ - t₀)
+    let num = T::select(right, up, T::select(left, lo, up * lo));
+    let den = T::select(right, fma(sc, na, ab), T::select(left, fma(sc, nal, -ct1), q2));
     // lanes that take another method, or drop the log, take the log of 1 (a NaN or an
     // infinity there would send the whole vector down the logarithm's slow path)
     let use_log = T::and(T::not(done), h2.ge(T::splat(1e-300)));
     let log_part = T::select(use_log, h2 * T::select(use_log, num / den, T::splat(1.0)).ln(), zero);
+    // r at the ends from the same norms: r = |A + sB| / √c
+    let inv_sc = sc * inv_c;
+    let (r0, r1) = (na * inv_sc, nal * inv_sc);
     let k0 = T::splat(0.5) * (t1 * r1 - t0 * r0 + log_part);
     let (r0c, r1c) = (r0 * r0 * r0, r1 * r1 * r1);
     let k1 = (r1c - r0c) * T::splat(1.0 / 3.0);
     // ∫ t² r dt = t r³/4 - h²/4 ∫ r dt
     let k2 = T::splat(0.25) * (t1 * r1c - t0 * r0c - h2 * k0);
-    let sc = c.sqrt();
     let closed = [sc * k0, sc * fma(s0, k0, k1), sc * fma(s0, fma(s0, k0, k1 + k1), k2)];
     for k in 0..3 {
         j[k] = T::select(done, j[k], closed[k]);

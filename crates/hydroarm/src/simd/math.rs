@@ -341,8 +341,11 @@ pub fn ln<const W: usize>(x: [f64; W]) -> [f64; W] {
     let s = f / (2.0 + f);
     let z = s * s;
     let w = z * z;
-    let t1 = w * (LG2 + w * (LG4 + w * LG6));
-    let t2 = z * (LG1 + w * (LG3 + w * (LG5 + w * LG7)));
+    // e_log.c's two halves in Estrin's order (w² alongside the inner pairs): three products
+    // and sums after w instead of four, on the longest chain of the drag kernel
+    let w2 = w * w;
+    let t1 = w * LG2 + w2 * (LG4 + w * LG6);
+    let t2 = z * ((LG1 + w * LG3) + w2 * (LG5 + w * LG7));
     let r = t2 + t1;
     let mut out = (dk * LN2_HI - ((hfsq - (s * (hfsq + r) + dk * LN2_LO)) - f)).0;
     if slow.any() {
