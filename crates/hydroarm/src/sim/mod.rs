@@ -380,7 +380,7 @@ impl<'a, T: Real, C: Coeffs<T>> Plant<'a, T, C> {
 
 impl<T: Real, C: Coeffs<T>> Rhs<T> for Plant<'_, T, C> {
     #[inline(always)]
-    #[allow(clippy::needless_range_loop)]
+    #[allow(clippy::needless_range_loop, clippy::manual_memcpy)]
     fn eval(&mut self, y: &[T], dy: &mut [T]) {
         let n = self.u.len();
         let (q, qd) = y.split_at(n);
@@ -614,6 +614,7 @@ impl Breakdown {
 
     /// Add a sample's state `(q, v, v̇)` (`nq`, `nv`, `nv`); a full block's breakdown goes
     /// into `terms` (the joints' entries of each part, [`TERM_NAMES`]' order).
+    #[allow(clippy::needless_range_loop, clippy::manual_memcpy)]
     pub(crate) fn push(&mut self, model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: &mut [Vec<f64>]) {
         let (nq, nv, r) = (model.nq(), model.nv(), self.rows);
         // (indexed, as in `Plant::eval`)
