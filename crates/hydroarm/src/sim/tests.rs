@@ -475,3 +475,40 @@ fn a_reference_that_overflows_is_reported_at_its_tick() {
         other => panic!("expected a simulation error, got {:?}", other.map(|r| r.t.len())),
     }
 }
+
+#[test]
+fn reference_rows_are_each_times_evaluation() {
+    // a sample time per SIMD lane gives the bits of one time at a time, for every kind of
+    // reference, with a last group of lanes only partly used (37 times)
+    let two_terms = Reference::Sines {
+        offset: vec![0.1, -0.2],
+        terms: vec![
+            vec![Sine { amplitude: 0.8, frequency: 0.2, phase: 0.3 }, Sine { amplitude: 0.1, frequency: 1.7, phase: -1.0 }],
+            vec![Sine { amplitude: 0.5, frequency: 0.25, phase: 0.0 }],
+        ],
+    };
+    let quintic = Reference::Quintic { start: vec![0.0, 1.0], goal: vec![1.0, -0.5], t_start: 0.5, move_time: 2.0 };
+    let waypoints = Reference::waypoints(&[0.0, 1.0, 2.5], &[vec![0.0, 0.0], vec![0.5, -0.3], vec![0.2, 0.4]], 2).unwrap();
+    let times: Vec<f64> = (0..37).map(|k| k as f64 * 0.0937 - 0.2).collect();
+    for reference in [seed_reference(), two_terms, quintic, waypoints] {
+        let n = reference.dof();
+        let z = || vec![0.0; times.len() * n];
+        let (mut q, mut qd, mut qdd) = (z(), z(), z());
+        reference.eval_rows(&times, &mut q, &mut qd, &mut qdd);
+        let (mut q1, mut qd1, mut qdd1) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for (k, &t) in times.iter().enumerate() {
+            reference.eval(t, &mut q1, &mut qd1, &mut qdd1);
+            for (rows, one) in [(&q, &q1), (&qd, &qd1), (&qdd, &qdd1)] {
+                let row = &rows[k * n..(k + 1) * n];
+                assert!(row.iter().zip(one).all(|(a, b)| a.to_bits() == b.to_bits()), "t = {t}: {row:?} against {one:?}");
+            }
+        }
+        // and a run's samples through the blocks of `SampleRefs`, from any sample on
+        let mut refs = reference::SampleRefs::new(n, 1e-3);
+        for k in [0, 1, 127, 128, 129, 300, 5] {
+            reference.eval(k as f64 * 1e-3, &mut q1, &mut qd1, &mut qdd1);
+            let (a, b, c) = refs.at(&reference, k);
+            assert_eq!((a, b, c), (&q1[..], &qd1[..], &qdd1[..]), "sample {k}");
+        }
+    }
+}
