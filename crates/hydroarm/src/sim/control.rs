@@ -285,6 +285,8 @@ pub(crate) struct Ahead {
     period: f64,
     /// The tick index of the block's first row (`usize::MAX` before the first block).
     first: usize,
+    /// The block's feedforward points' times.
+    times: Vec<f64>,
     /// Rows of `n`: the reference at the feedforward points, and the feedforward torques
     /// (empty without a model).
     q: Vec<f64>,
@@ -307,6 +309,7 @@ impl Ahead {
             last: samples - 1,
             period: ticks as f64 * dt,
             first: usize::MAX,
+            times: vec![0.0; AHEAD_TICKS],
             q: vec![0.0; rows],
             qd: vec![0.0; rows],
             qdd: vec![0.0; rows],
@@ -339,9 +342,11 @@ impl Ahead {
         self.first = j0;
         let rows = (self.last.div_ceil(self.ticks) + 1 - j0).min(AHEAD_TICKS);
         // each tick's time as the loop writes it, `k · dt`, then half a period on
-        let times: Vec<f64> = (0..rows).map(|r| ((j0 + r) * self.ticks).min(self.last) as f64 * self.dt + 0.5 * self.period).collect();
+        for (r, t) in self.times[..rows].iter_mut().enumerate() {
+            *t = ((j0 + r) * self.ticks).min(self.last) as f64 * self.dt + 0.5 * self.period;
+        }
         let s = ..rows * n;
-        reference.eval_rows(&times, &mut self.q[s], &mut self.qd[s], &mut self.qdd[s]);
+        reference.eval_rows(&self.times[..rows], &mut self.q[s], &mut self.qd[s], &mut self.qdd[s]);
         if let Some(model) = model {
             let s = ..rows * n;
             // four lanes where the CPU has AVX2, as the breakdown's blocks take (bursts of

@@ -702,10 +702,8 @@ fn record(
         });
     }
     out.t.push(t);
-    for (v, x) in [(&mut out.q, q), (&mut out.qd, qd), (&mut out.qdd, qdd), (&mut out.tau, &plant.u)] {
-        push_few(v, x);
-    }
-    for (v, x) in [(&mut out.q_ref, qr), (&mut out.qd_ref, qdr), (&mut out.qdd_ref, qddr)] {
+    let series = [(&mut out.q, q), (&mut out.qd, qd), (&mut out.qdd, qdd), (&mut out.tau, &plant.u[..])];
+    for (v, x) in series.into_iter().chain([(&mut out.q_ref, qr), (&mut out.qd_ref, qdr), (&mut out.qdd_ref, qddr)]) {
         push_few(v, x);
     }
     if let Some(terms) = terms {

@@ -325,9 +325,8 @@ const SAMPLE_BLOCK: usize = 128;
 pub(crate) struct SampleRefs {
     n: usize,
     dt: f64,
-    /// The block's first sample (`usize::MAX` before the first block) and its size.
+    /// The block's first sample (`usize::MAX` before the first block).
     first: usize,
-    len: usize,
     times: Vec<f64>,
     q: Vec<f64>,
     qd: Vec<f64>,
@@ -338,15 +337,14 @@ impl SampleRefs {
     /// For a reference of `n` joints sampled every `dt` s.
     pub(crate) fn new(n: usize, dt: f64) -> SampleRefs {
         let z = || vec![0.0; SAMPLE_BLOCK * n];
-        SampleRefs { n, dt, first: usize::MAX, len: 0, times: vec![0.0; SAMPLE_BLOCK], q: z(), qd: z(), qdd: z() }
+        SampleRefs { n, dt, first: usize::MAX, times: vec![0.0; SAMPLE_BLOCK], q: z(), qd: z(), qdd: z() }
     }
 
     /// `(q_ref, q̇_ref, q̈_ref)` at sample `k`, as `reference.eval(k as f64 * dt)` gives them.
     #[inline]
     pub(crate) fn at(&mut self, reference: &Reference, k: usize) -> (&[f64], &[f64], &[f64]) {
-        if self.first == usize::MAX || k < self.first || k >= self.first + self.len {
+        if k < self.first || k - self.first >= SAMPLE_BLOCK {
             self.first = k;
-            self.len = SAMPLE_BLOCK;
             for (j, t) in self.times.iter_mut().enumerate() {
                 *t = (k + j) as f64 * self.dt;
             }
