@@ -167,6 +167,19 @@ fn rnea_block<T: Real, const CHAIN: bool>(model: &Model, q: &[f64], qd: &[f64], 
     }
 }
 
+/// One state at a time: a function of its own, like each wider kernel (inlined side by side
+/// with the two-lane kernels into one caller, both ran slower).
+#[inline(never)]
+fn rnea_block_w1<const CHAIN: bool>(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: Terms, out: &mut [f64]) {
+    rnea_block::<f64, CHAIN>(model, q, qd, qdd, terms, out)
+}
+
+/// Two lanes (SSE2).
+#[inline(never)]
+fn rnea_block_w2<const CHAIN: bool>(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: Terms, out: &mut [f64]) {
+    rnea_block::<F64x2, CHAIN>(model, q, qd, qdd, terms, out)
+}
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
 unsafe fn rnea_block_w8<const CHAIN: bool>(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: Terms, out: &mut [f64]) {
@@ -249,10 +262,10 @@ pub fn rnea_batch(
         let span = b * block * n..b * block * n + out.len();
         let (q, qd, qdd) = (&q[span.clone()], &qd[span.clone()], &qdd[span]);
         match (width, model.chain) {
-            (Width::W1, true) => rnea_block::<f64, true>(model, q, qd, qdd, terms, out),
-            (Width::W1, false) => rnea_block::<f64, false>(model, q, qd, qdd, terms, out),
-            (Width::W2, true) => rnea_block::<F64x2, true>(model, q, qd, qdd, terms, out),
-            (Width::W2, false) => rnea_block::<F64x2, false>(model, q, qd, qdd, terms, out),
+            (Width::W1, true) => rnea_block_w1::<true>(model, q, qd, qdd, terms, out),
+            (Width::W1, false) => rnea_block_w1::<false>(model, q, qd, qdd, terms, out),
+            (Width::W2, true) => rnea_block_w2::<true>(model, q, qd, qdd, terms, out),
+            (Width::W2, false) => rnea_block_w2::<false>(model, q, qd, qdd, terms, out),
             // SAFETY: this CPU runs `width` (checked above).
             #[cfg(target_arch = "x86_64")]
             (Width::W4, true) => unsafe { rnea_block_w4::<true>(model, q, qd, qdd, terms, out) },

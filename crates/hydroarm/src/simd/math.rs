@@ -68,10 +68,34 @@ const LG5: f64 = 1.818357216161805012e-01; // 0x3FC74664, 0x96CB03DE
 const LG6: f64 = 1.531383769920937332e-01; // 0x3FC39A09, 0xD078C69F
 const LG7: f64 = 1.479819860511658591e-01; // 0x3FC2F112, 0xDF3E5244
 
-// Lane vectors for the algorithms below: every operation is one loop `for k in 0..W` with one
-// arithmetic, compare or bit operation, which LLVM unrolls and turns into one vector
+// Lane vectors for the algorithms below: every operation is one arithmetic, compare or bit
+// operation per lane, written out lane by lane ([`each`]), which LLVM turns into one vector
 // instruction (a whole algorithm in one loop body is too big to unroll at W = 8, and then
 // stays scalar). Operator order is the scalar one, so results are the same for every W.
+
+/// `[f(0), f(1), …, f(W - 1)]`, written out for the lane counts the lane types have (1, 2,
+/// 4, 8): `W` is a constant, so one arm remains, straight-line code. (A loop per operation
+/// would leave LLVM thousands of loops to rotate and unroll in every kernel that inlines
+/// these, minutes of compile time, for the same instructions.)
+#[inline(always)]
+fn each<T: Copy + Default, const W: usize>(mut f: impl FnMut(usize) -> T) -> [T; W] {
+    let mut o = [T::default(); W];
+    macro_rules! set {
+        ($($k:literal)*) => {{ $(o[$k] = f($k);)* }};
+    }
+    match W {
+        1 => set!(0),
+        2 => set!(0 1),
+        4 => set!(0 1 2 3),
+        8 => set!(0 1 2 3 4 5 6 7),
+        _ => {
+            for (k, x) in o.iter_mut().enumerate() {
+                *x = f(k);
+            }
+        }
+    }
+    o
+}
 
 /// `W` doubles.
 #[derive(Clone, Copy)]
@@ -88,27 +112,15 @@ impl<const W: usize> F<W> {
     }
     #[inline(always)]
     fn map(self, f: impl Fn(f64) -> f64) -> Self {
-        let mut o = self.0;
-        for k in 0..W {
-            o[k] = f(o[k]);
-        }
-        F(o)
+        F(each(|k| f(self.0[k])))
     }
     #[inline(always)]
     fn zip(self, b: Self, f: impl Fn(f64, f64) -> f64) -> Self {
-        let mut o = self.0;
-        for k in 0..W {
-            o[k] = f(o[k], b.0[k]);
-        }
-        F(o)
+        F(each(|k| f(self.0[k], b.0[k])))
     }
     #[inline(always)]
     fn cmp(self, b: Self, f: impl Fn(f64, f64) -> bool) -> U<W> {
-        let mut m = [0u64; W];
-        for k in 0..W {
-            m[k] = if f(self.0[k], b.0[k]) { !0 } else { 0 };
-        }
-        U(m)
+        U(each(|k| if f(self.0[k], b.0[k]) { !0 } else { 0 }))
     }
     #[inline(always)]
     fn abs(self) -> Self {
@@ -126,11 +138,7 @@ impl<const W: usize> F<W> {
     }
     #[inline(always)]
     fn to_bits(self) -> U<W> {
-        let mut o = [0u64; W];
-        for k in 0..W {
-            o[k] = self.0[k].to_bits();
-        }
-        U(o)
+        U(each(|k| self.0[k].to_bits()))
     }
 }
 
@@ -141,28 +149,16 @@ impl<const W: usize> U<W> {
     }
     #[inline(always)]
     fn zip(self, b: Self, f: impl Fn(u64, u64) -> u64) -> Self {
-        let mut o = self.0;
-        for k in 0..W {
-            o[k] = f(o[k], b.0[k]);
-        }
-        U(o)
+        U(each(|k| f(self.0[k], b.0[k])))
     }
     #[inline(always)]
     fn as_f64(self) -> F<W> {
-        let mut o = [0.0; W];
-        for k in 0..W {
-            o[k] = f64::from_bits(self.0[k]);
-        }
-        F(o)
+        F(each(|k| f64::from_bits(self.0[k])))
     }
     /// All ones where the word is non-zero.
     #[inline(always)]
     fn nonzero(self) -> Self {
-        let mut o = self.0;
-        for k in 0..W {
-            o[k] = if o[k] != 0 { !0 } else { 0 };
-        }
-        U(o)
+        U(each(|k| if self.0[k] != 0 { !0 } else { 0 }))
     }
     /// `a` where the mask is set, else `b`.
     #[inline(always)]
@@ -172,10 +168,15 @@ impl<const W: usize> U<W> {
     /// Whether any word is non-zero.
     #[inline(always)]
     fn any(self) -> bool {
-        let mut acc = 0;
-        for k in 0..W {
-            acc |= self.0[k];
-        }
+        // straight-line for the lane types' counts, as in [`each`]
+        let m = self.0;
+        let acc = match W {
+            1 => m[0],
+            2 => m[0] | m[1],
+            4 => (m[0] | m[1]) | (m[2] | m[3]),
+            8 => ((m[0] | m[1]) | (m[2] | m[3])) | ((m[4] | m[5]) | (m[6] | m[7])),
+            _ => m.iter().fold(0, |acc, x| acc | x),
+        };
         acc != 0
     }
 }

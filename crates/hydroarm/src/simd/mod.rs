@@ -165,40 +165,39 @@ impl Real for f64 {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Mask<const W: usize>(pub [u64; W]);
 
-/// `self` op `b` lane by lane, as a loop in the caller (no closure to inline).
+/// `self` op `b` lane by lane, written out for each lane index `$k` (straight-line code:
+/// a loop `for k in 0..W` per operation would leave LLVM thousands of loops to rotate and
+/// unroll in every inlined kernel, minutes of compile time, for the same instructions).
 macro_rules! lanewise {
-    ($w:literal, $a:expr, |$x:ident| $e:expr) => {{
-        let mut o = $a.0;
-        for k in 0..$w {
-            let $x = o[k];
-            o[k] = $e;
-        }
-        Self(o)
+    ([$($k:literal)*], $a:expr, |$x:ident| $e:expr) => {{
+        let a = $a.0;
+        Self([$({
+            let $x = a[$k];
+            $e
+        }),*])
     }};
-    ($w:literal, $a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {{
-        let (mut o, b) = ($a.0, $b.0);
-        for k in 0..$w {
-            let ($x, $y) = (o[k], b[k]);
-            o[k] = $e;
-        }
-        Self(o)
+    ([$($k:literal)*], $a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {{
+        let (a, b) = ($a.0, $b.0);
+        Self([$({
+            let ($x, $y) = (a[$k], b[$k]);
+            $e
+        }),*])
     }};
 }
 
 /// A comparison lane by lane, as a mask.
 macro_rules! lanemask {
-    ($w:literal, $a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {{
-        let mut m = [0u64; $w];
-        for k in 0..$w {
-            let ($x, $y) = ($a.0[k], $b.0[k]);
-            m[k] = if $e { !0 } else { 0 };
-        }
-        Mask(m)
+    ([$($k:literal)*], $a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {{
+        let (a, b) = ($a.0, $b.0);
+        Mask([$({
+            let ($x, $y) = (a[$k], b[$k]);
+            if $e { !0 } else { 0 }
+        }),*])
     }};
 }
 
 macro_rules! lanes_type {
-    ($name:ident, $w:literal, $align:literal, $fused:literal) => {
+    ($name:ident, $w:literal, [$($k:literal)*], $align:literal, $fused:literal) => {
         #[doc = concat!($w, " `f64` lanes.")]
         #[derive(Clone, Copy, Debug, PartialEq)]
         #[repr(C, align($align))]
@@ -208,35 +207,35 @@ macro_rules! lanes_type {
             type Output = Self;
             #[inline(always)]
             fn add(self, b: Self) -> Self {
-                lanewise!($w, self, b, |x, y| x + y)
+                lanewise!([$($k)*], self, b, |x, y| x + y)
             }
         }
         impl Sub for $name {
             type Output = Self;
             #[inline(always)]
             fn sub(self, b: Self) -> Self {
-                lanewise!($w, self, b, |x, y| x - y)
+                lanewise!([$($k)*], self, b, |x, y| x - y)
             }
         }
         impl Mul for $name {
             type Output = Self;
             #[inline(always)]
             fn mul(self, b: Self) -> Self {
-                lanewise!($w, self, b, |x, y| x * y)
+                lanewise!([$($k)*], self, b, |x, y| x * y)
             }
         }
         impl Div for $name {
             type Output = Self;
             #[inline(always)]
             fn div(self, b: Self) -> Self {
-                lanewise!($w, self, b, |x, y| x / y)
+                lanewise!([$($k)*], self, b, |x, y| x / y)
             }
         }
         impl Neg for $name {
             type Output = Self;
             #[inline(always)]
             fn neg(self) -> Self {
-                lanewise!($w, self, |x| -x)
+                lanewise!([$($k)*], self, |x| -x)
             }
         }
         impl AddAssign for $name {
@@ -272,32 +271,25 @@ macro_rules! lanes_type {
             #[inline(always)]
             fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
                 // not `std::array::from_fn`, which is not inlined into target-feature code
-                let mut o = [0.0; $w];
-                for k in 0..$w {
-                    o[k] = f(k);
-                }
-                $name(o)
+                $name([$(f($k)),*])
             }
             #[inline(always)]
             fn mul_add(self, b: Self, c: Self) -> Self {
-                let mut o = self.0;
-                for k in 0..$w {
-                    o[k] = if $fused { o[k].mul_add(b.0[k], c.0[k]) } else { o[k] * b.0[k] + c.0[k] };
-                }
-                $name(o)
+                let (a, b, c) = (self.0, b.0, c.0);
+                $name([$(if $fused { a[$k].mul_add(b[$k], c[$k]) } else { a[$k] * b[$k] + c[$k] }),*])
             }
             #[inline(always)]
             fn sqrt(self) -> Self {
-                lanewise!($w, self, |x| x.sqrt())
+                lanewise!([$($k)*], self, |x| x.sqrt())
             }
             #[inline(always)]
             fn abs(self) -> Self {
-                lanewise!($w, self, |x| x.abs())
+                lanewise!([$($k)*], self, |x| x.abs())
             }
             #[inline(always)]
             fn max(self, b: Self) -> Self {
                 // `x >= y ? x : y` per lane is one `vmaxpd`; NaN in `self` gives `b`
-                lanewise!($w, self, b, |x, y| if x >= y { x } else { y })
+                lanewise!([$($k)*], self, b, |x, y| if x >= y { x } else { y })
             }
             #[inline(always)]
             fn sin_cos(self) -> (Self, Self) {
@@ -310,59 +302,43 @@ macro_rules! lanes_type {
             }
             #[inline(always)]
             fn ge(self, b: Self) -> Mask<$w> {
-                lanemask!($w, self, b, |x, y| x >= y)
+                lanemask!([$($k)*], self, b, |x, y| x >= y)
             }
             #[inline(always)]
             fn le(self, b: Self) -> Mask<$w> {
-                lanemask!($w, self, b, |x, y| x <= y)
+                lanemask!([$($k)*], self, b, |x, y| x <= y)
             }
             #[inline(always)]
             fn and(a: Mask<$w>, b: Mask<$w>) -> Mask<$w> {
-                let mut m = a.0;
-                for k in 0..$w {
-                    m[k] &= b.0[k];
-                }
-                Mask(m)
+                Mask([$(a.0[$k] & b.0[$k]),*])
             }
             #[inline(always)]
             fn or(a: Mask<$w>, b: Mask<$w>) -> Mask<$w> {
-                let mut m = a.0;
-                for k in 0..$w {
-                    m[k] |= b.0[k];
-                }
-                Mask(m)
+                Mask([$(a.0[$k] | b.0[$k]),*])
             }
             #[inline(always)]
             fn not(a: Mask<$w>) -> Mask<$w> {
-                let mut m = a.0;
-                for k in 0..$w {
-                    m[k] = !m[k];
-                }
-                Mask(m)
+                Mask([$(!a.0[$k]),*])
             }
             #[inline(always)]
             fn select(m: Mask<$w>, a: Self, b: Self) -> Self {
-                let mut o = [0.0; $w];
-                for k in 0..$w {
-                    o[k] = f64::from_bits((a.0[k].to_bits() & m.0[k]) | (b.0[k].to_bits() & !m.0[k]));
-                }
-                $name(o)
+                $name([$(f64::from_bits((a.0[$k].to_bits() & m.0[$k]) | (b.0[$k].to_bits() & !m.0[$k]))),*])
             }
             #[inline(always)]
             fn any(m: Mask<$w>) -> bool {
-                m.0.iter().fold(0, |acc, x| acc | x) != 0
+                ($(m.0[$k])|*) != 0
             }
             #[inline(always)]
             fn all(m: Mask<$w>) -> bool {
-                m.0.iter().fold(!0, |acc, x| acc & x) == !0
+                ($(m.0[$k])&*) == !0
             }
         }
     };
 }
 
-lanes_type!(F64x2, 2, 16, false);
-lanes_type!(F64x4, 4, 32, true);
-lanes_type!(F64x8, 8, 64, true);
+lanes_type!(F64x2, 2, [0 1], 16, false);
+lanes_type!(F64x4, 4, [0 1 2 3], 32, true);
+lanes_type!(F64x8, 8, [0 1 2 3 4 5 6 7], 64, true);
 
 /// Two lane vectors side by side, operated on together: `2 × T::LANES` lanes. A kernel run on
 /// a pair (two cylinders' drag, say) issues each operation for both halves back to back, so
