@@ -17,6 +17,6 @@ fi
 # `-p hydroarm-py` (which has no tests) makes Cargo resolve the engine's dependencies with the
 # features the extension's build turned on (numpy's on num-complex and the like), so the
 # engine library built above by maturin is reused for the examples and doc tests instead of
-# built a second time (one whole release build of the crate: minutes on two cores)
+# built a second time (one whole release build of the crate: about a minute on two cores)
 cargo test --release -p hydroarm -p hydroarm-py --locked
 .venv/bin/python -m pytest tests
