@@ -127,6 +127,29 @@ def test_controllers_and_references(arm):
     assert np.array_equal(slow.tau[:10], np.repeat(slow.tau[:1], 10, axis=0)) and not np.array_equal(slow.tau[0], slow.tau[10])
 
 
+def test_results_keep_their_values_while_later_runs_reuse_the_memory(arm):
+    # a run's arrays sit on memory the core takes back when Python frees them (for the next
+    # run to fill); arrays still alive must never be handed out: keep some of a run (a view
+    # too), free the rest, run again, and the kept ones are unchanged
+    # (3 s at 1 kHz: series of 72 kB, large enough to be kept)
+    first = ha.simulate(arm, duration=3.0, dt=1e-3)
+    kept_q, kept_terms, view = first.q, first.terms["drag"], first.tau[::7, 1]
+    copies = kept_q.copy(), kept_terms.copy(), view.copy()
+    del first
+    other = arm.with_fluid(None)
+    for _ in range(3):
+        later = ha.simulate(other, duration=3.0, dt=1e-3, reference=ha.Sine(amplitude=0.4, frequency=0.7))
+        assert later.q.shape == kept_q.shape
+        del later
+    np.testing.assert_array_equal(kept_q, copies[0])
+    np.testing.assert_array_equal(kept_terms, copies[1])
+    np.testing.assert_array_equal(view, copies[2])
+    # and the arrays are ordinary: writeable, shaped (N, n), the times (N,)
+    again = ha.simulate(arm, duration=3.0, dt=1e-3)
+    again.q[0, 0] = 1.5
+    assert again.q[0, 0] == 1.5 and again.t.shape == (3001,) and again.q.shape == (3001, arm.dof)
+
+
 def test_bad_inputs_name_the_field(arm):
     with pytest.raises(ValueError, match="^duration: must be positive"):
         ha.simulate(arm, duration=-1.0)

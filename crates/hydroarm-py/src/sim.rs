@@ -52,18 +52,45 @@ fn to_toml(path: &str, obj: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     Err(PyValueError::new_err(format!("{}: cannot use a value of type {type_name}", if path.is_empty() { "spec" } else { path })))
 }
 
-/// A flat `(N·n)` array as `(N, n)`, the array holding the `Vec` itself (no copy: a run's
-/// series are megabytes, and copying them into fresh pages cost about a tenth of a short run).
-fn rows<'py>(py: Python<'py>, x: Vec<f64>, n: usize) -> PyResult<Bound<'py, PyAny>> {
+/// The memory of a result array: a run's series, handed back to the core
+/// ([`hydroarm::sim::memory`]) when Python frees the last array on it, for a later run to
+/// fill without first touching fresh pages (the seed run from Python: 900 page faults,
+/// 1.3 ms of 17.5 ms, without it).
+#[pyclass(frozen, module = "hydroarm._core")]
+struct Series(Vec<f64>);
+
+impl Drop for Series {
+    fn drop(&mut self) {
+        // (a frozen class is dropped once, by its last reference)
+        hydroarm::sim::memory::give(std::mem::take(&mut self.0));
+    }
+}
+
+/// A flat `(N·n)` series as an `(N, n)` array (`(N,)` for `n = None`) on the `Vec` itself:
+/// no copy (a run's series are megabytes), and its memory goes back to the core with it.
+fn series<'py>(py: Python<'py>, x: Vec<f64>, n: Option<usize>) -> PyResult<Bound<'py, PyAny>> {
     let len = x.len();
-    Ok(PyArray1::from_vec(py, x).reshape([len / n.max(1), n])?.into_any())
+    let owner = Bound::new(py, Series(x))?;
+    let view = numpy::ndarray::ArrayView1::from(&owner.get().0[..]);
+    // SAFETY: the array keeps `owner` alive, and the vector is never changed while it lives
+    // (`Series` is frozen and has no methods), so its buffer stays where the array points.
+    let flat = unsafe { PyArray1::borrow_from_array(&view, owner.clone().into_any()) };
+    Ok(match n {
+        Some(n) => flat.reshape([len / n.max(1), n])?.into_any(),
+        None => flat.into_any(),
+    })
+}
+
+/// A flat `(N·n)` series as `(N, n)` ([`series`]).
+fn rows<'py>(py: Python<'py>, x: Vec<f64>, n: usize) -> PyResult<Bound<'py, PyAny>> {
+    series(py, x, Some(n))
 }
 
 fn trajectory_dict<'py>(py: Python<'py>, r: Trajectory) -> PyResult<Bound<'py, PyDict>> {
     let n = r.dof;
     let samples = r.t.len();
     let d = PyDict::new(py);
-    d.set_item("t", PyArray1::from_vec(py, r.t))?;
+    d.set_item("t", series(py, r.t, None)?)?;
     for (name, x) in [("q", r.q), ("qd", r.qd), ("qdd", r.qdd), ("tau", r.tau), ("q_ref", r.q_ref), ("qd_ref", r.qd_ref), ("qdd_ref", r.qdd_ref)] {
         d.set_item(name, rows(py, x, n)?)?;
     }

@@ -133,7 +133,12 @@ pub fn summarise_many(runs: &[(&Model, &Simulation)]) -> Vec<Result<RunSummary>>
         let (m, s) = runs[k];
         let mut s = s.clone();
         s.record_terms = false;
-        simulate(m, &s, None).map(|t| RunSummary::of(&t))
+        simulate(m, &s, None).map(|t| {
+            let summary = RunSummary::of(&t);
+            // the next run here fills the same series
+            t.recycle();
+            summary
+        })
     };
     let group = |g: &std::ops::Range<usize>| -> Vec<Result<RunSummary>> {
         if g.len() > 1 {

@@ -31,6 +31,7 @@ mod control;
 mod integrate;
 mod kernels;
 mod lanes;
+pub mod memory;
 mod reference;
 mod vehicle;
 
@@ -332,10 +333,10 @@ impl Trajectory {
     /// An empty run of `n` joints with room for `samples` samples (and the breakdown's, if
     /// `terms`).
     pub(crate) fn with_capacity(n: usize, samples: usize, terms: bool) -> Trajectory {
-        let series = || Vec::with_capacity(samples * n);
+        let series = || memory::take(samples * n);
         Trajectory {
             dof: n,
-            t: Vec::with_capacity(samples),
+            t: memory::take(samples),
             q: series(),
             qd: series(),
             qdd: series(),
@@ -347,6 +348,18 @@ impl Trajectory {
             steps: 0,
             rejected: 0,
             vehicle: None,
+        }
+    }
+
+    /// Hand the run's series back for a later run to fill ([`memory`]): a loop of runs that
+    /// reads each and drops it spares the next one the first touch of its pages.
+    pub fn recycle(self) {
+        let Trajectory { t, q, qd, qdd, tau, q_ref, qd_ref, qdd_ref, terms, vehicle, .. } = self;
+        for v in [t, q, qd, qdd, tau, q_ref, qd_ref, qdd_ref].into_iter().chain(terms) {
+            memory::give(v);
+        }
+        if let Some(v) = vehicle {
+            v.recycle();
         }
     }
 }

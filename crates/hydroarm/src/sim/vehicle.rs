@@ -394,6 +394,16 @@ pub struct VehicleTrajectory {
     pub thruster_names: Vec<String>,
 }
 
+impl VehicleTrajectory {
+    /// Hand the series back for a later run ([`super::memory`]), as
+    /// [`Trajectory::recycle`](super::Trajectory::recycle) does.
+    pub fn recycle(self) {
+        for v in [self.pose, self.velocity, self.error, self.demand, self.delivered, self.thrust] {
+            super::memory::give(v);
+        }
+    }
+}
+
 /// The vehicle's controller state: its reference pose and integral.
 struct VehicleController<'a> {
     control: &'a VehicleControl,
@@ -508,12 +518,12 @@ pub(crate) fn simulate_vehicle(
     let mut out = Trajectory::with_capacity(n, samples, sim.record_terms);
     let mut vout = VehicleTrajectory {
         mode: Some(control.mode),
-        pose: Vec::with_capacity(samples * 7),
-        velocity: Vec::with_capacity(samples * 6),
-        error: Vec::with_capacity(samples * 6),
-        demand: Vec::with_capacity(samples * 6),
-        delivered: Vec::with_capacity(samples * 6),
-        thrust: Vec::with_capacity(samples * mt),
+        pose: super::memory::take(samples * 7),
+        velocity: super::memory::take(samples * 6),
+        error: super::memory::take(samples * 6),
+        demand: super::memory::take(samples * 6),
+        delivered: super::memory::take(samples * 6),
+        thrust: super::memory::take(samples * mt),
         thruster_names: thrusters.iter().map(|t| t.name.clone()).collect(),
     };
     let mut rk4 = Rk4::new(dim);
