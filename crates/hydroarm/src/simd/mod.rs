@@ -4,7 +4,9 @@
 //! the recursion is a lane vector (structure of arrays), and every operation acts on all
 //! lanes. The same generic code runs on plain `f64` for one state, so there is one recursion.
 //!
-//! The lane types are plain arrays with element-wise operations marked `#[inline(always)]`:
+//! The lane types are plain arrays with element-wise operations marked `#[inline(always)]`,
+//! each written out lane by lane (never a loop over the lanes: thousands of those in every
+//! inlined kernel cost LLVM four minutes of loop passes per build):
 //! compiled inside a function with `#[target_feature(enable = "avx2,fma")]` or `"avx512f"`
 //! (chosen at run time, [`dispatch`], by [`crate::algo::batch`]), LLVM turns each into one vector instruction.
 //! Branches become masks: [`Real::select`] picks per lane, and a kernel that has two ways of
