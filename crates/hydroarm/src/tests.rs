@@ -614,9 +614,28 @@ pub(crate) fn check_breakdown_rows(arm: &Model, rng: &mut Lcg, rows: usize, q: i
     let states: Vec<[Vec<f64>; 3]> = (0..rows).map(|_| [q(rng), rng.vec(nv, 1.5), rng.vec(nv, 3.0)]).collect();
     let flat = |j: usize| states.iter().flat_map(|s| s[j].clone()).collect::<Vec<f64>>();
     let (q, qd, qdd) = (flat(0), flat(1), flat(2));
-    for (lanes, mut work) in [("the CPU's", TermsWork::new(arm)), ("two", TermsWork::two_lanes(arm))] {
+    // the body drag as a simulation's plant leaves it at each sample (the ABA at its (q, q̇),
+    // under any torque), for the breakdown to take instead of computing it
+    let n = arm.dof();
+    let plant_drag: Option<Vec<f64>> = arm.fluid.is_some().then(|| {
+        let mut data = Data::new(arm);
+        states
+            .iter()
+            .flat_map(|[q, qd, _]| {
+                crate::algo::aba::forward_dynamics(arm, &mut data, q, qd, &vec![0.3; nv], None).unwrap();
+                data.drag[..n].iter().flat_map(|d| d.to_array()).collect::<Vec<f64>>()
+            })
+            .collect()
+    });
+    let given = [("the CPU's, drag given", TermsWork::new(arm)), ("two, drag given", TermsWork::two_lanes(arm))];
+    let cases = [("the CPU's", TermsWork::new(arm)), ("two", TermsWork::two_lanes(arm))]
+        .into_iter()
+        .map(|c| (c, false))
+        .chain(given.into_iter().filter(|_| plant_drag.is_some()).map(|c| (c, true)));
+    for ((lanes, mut work), with_drag) in cases {
         let mut out = vec![f64::NAN; rows * 7 * nv];
-        torque_terms_rows(arm, &mut work, &q, &qd, &qdd, &mut out);
+        let drag = if with_drag { plant_drag.as_deref() } else { None };
+        torque_terms_rows(arm, &mut work, &q, &qd, &qdd, drag, &mut out);
         let mut data = Data::new(arm);
         for (r, [q, qd, qdd]) in states.iter().enumerate() {
             let want = torque_terms(arm, &mut data, q, qd, qdd).unwrap();

@@ -302,7 +302,7 @@ pub fn torque_terms_batch(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], out
     }
     blocks(rows, m, out, || TermsWork::new(model), |work, b, block, out| {
         let (r0, r1) = (b * block, b * block + out.len() / m);
-        torque_terms_rows(model, work, &q[r0 * nq..r1 * nq], &qd[r0 * nv..r1 * nv], &qdd[r0 * nv..r1 * nv], out);
+        torque_terms_rows(model, work, &q[r0 * nq..r1 * nq], &qd[r0 * nv..r1 * nv], &qdd[r0 * nv..r1 * nv], None, out);
         Ok(())
     })
 }

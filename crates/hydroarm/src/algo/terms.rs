@@ -42,7 +42,7 @@ pub(crate) fn torque_terms_into(model: &Model, data: &mut Data, q: &[f64], qd: &
 #[inline(always)]
 fn terms_one(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
     let (qj, qdj, _) = split_base(model, data, q, Some(qd), None);
-    terms_kinematics(model, data, qj, qdj);
+    terms_kinematics(model, data, qj, qdj, true);
     terms_parts(model, data, qd, qdd, out);
 }
 
@@ -62,21 +62,36 @@ unsafe fn terms_avx2(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd:
 /// there bursts of AVX-512 cost more than they give (the seed run with its breakdown,
 /// `examples/bench_simulate`: 22.1–22.8 ms at eight lanes, 20.2–20.8 ms at four; Xeon
 /// family 6 model 167).
-pub(crate) fn torque_terms_rows(model: &Model, work: &mut TermsWork, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+///
+/// `drag`, when given, is each row's body drag wrenches (`rows × 6 n`, body by body, `[n; f]`
+/// in body axes, as `Data::drag` holds them after an ABA or RNEA at the row's `(q, q̇)`):
+/// a simulation's plant has just computed them at each sample, so the breakdown takes them
+/// instead of computing them again.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn torque_terms_rows(
+    model: &Model,
+    work: &mut TermsWork,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    drag: Option<&[f64]>,
+    out: &mut [f64],
+) {
     #[cfg(target_arch = "x86_64")]
     if work.four {
         // SAFETY: the CPU runs AVX2 and FMA (`TermsWork::new` asked).
-        return unsafe { terms_rows_w4(model, work, q, qd, qdd, out) };
+        return unsafe { terms_rows_w4(model, work, q, qd, qdd, drag, out) };
     }
     let w2 = work.w2.get_or_insert_with(|| Data::new(model));
-    terms_rows(model, w2, &mut work.one, &mut work.lanes2, q, qd, qdd, out);
+    terms_rows(model, w2, &mut work.one, &mut work.lanes2, q, qd, qdd, drag, out);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn terms_rows_w4(model: &Model, work: &mut TermsWork, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+#[allow(clippy::too_many_arguments)]
+unsafe fn terms_rows_w4(model: &Model, work: &mut TermsWork, q: &[f64], qd: &[f64], qdd: &[f64], drag: Option<&[f64]>, out: &mut [f64]) {
     let w4 = work.w4.get_or_insert_with(|| Data::new(model));
-    terms_rows(model, w4, &mut work.one, &mut work.lanes4, q, qd, qdd, out);
+    terms_rows(model, w4, &mut work.one, &mut work.lanes4, q, qd, qdd, drag, out);
 }
 
 /// The workspaces of [`torque_terms_rows`]: its recursion's at the width it runs (made at
@@ -109,7 +124,17 @@ impl TermsWork {
 /// [`split_base`], the recursion over the lanes, and each lane written back to its row.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn terms_rows<T: Real>(model: &Model, data: &mut Data<T>, one: &mut Data, lanes: &mut Vec<T>, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+fn terms_rows<T: Real>(
+    model: &Model,
+    data: &mut Data<T>,
+    one: &mut Data,
+    lanes: &mut Vec<T>,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    drag: Option<&[f64]>,
+    out: &mut [f64],
+) {
     let (nq, nv, n) = (model.nq(), model.nv(), model.dof());
     let off = nv - n;
     let m = TERM_NAMES.len() * nv;
@@ -144,7 +169,13 @@ fn terms_rows<T: Real>(model: &Model, data: &mut Data<T>, one: &mut Data, lanes:
             data.base_u = V3(std::array::from_fn(|c| T::from_fn(|k| u[k][c])));
             data.base_v = S6::from_array(std::array::from_fn(|c| T::from_fn(|k| v[k][c])));
         }
-        terms_kinematics(model, data, &lq[nq - n..], &lqd[off..]);
+        terms_kinematics(model, data, &lq[nq - n..], &lqd[off..], drag.is_none());
+        if let Some(drag) = drag {
+            for (i, d) in data.drag[..n].iter_mut().enumerate() {
+                let at = |c: usize| T::from_fn(|k| drag[row(k) * 6 * n + 6 * i + c]);
+                *d = S6::from_array([at(0), at(1), at(2), at(3), at(4), at(5)]);
+            }
+        }
         terms_parts(model, data, lqd, lqdd, lout);
         for k in 0..w.min(rows - r0) {
             let o = &mut out[(r0 + k) * m..(r0 + k + 1) * m];
@@ -155,11 +186,11 @@ fn terms_rows<T: Real>(model: &Model, data: &mut Data<T>, one: &mut Data, lanes:
     }
 }
 
-/// `data.xf, v, g, current, vr, drag` at the joints' `(q, q̇)`, over any [`Real`]; a
-/// floating base's state is in `data` already (`base_g, base_u, base_v`).
+/// `data.xf, v, g, current, vr`, and `drag` (`with_drag`) at the joints' `(q, q̇)`, over any
+/// [`Real`]; a floating base's state is in `data` already (`base_g, base_u, base_v`).
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
-fn terms_kinematics<T: Real>(model: &Model, data: &mut Data<T>, q: &[T], qd: &[T]) {
+fn terms_kinematics<T: Real>(model: &Model, data: &mut Data<T>, q: &[T], qd: &[T], with_drag: bool) {
     let n = model.dof();
     let floating = model.floating();
     let (g0, u0, v0) = if floating {
@@ -183,7 +214,9 @@ fn terms_kinematics<T: Real>(model: &Model, data: &mut Data<T>, q: &[T], qd: &[T
         data.current[i] = u;
         data.vr[i] = S6::new(v.w, v.v - u);
     }
-    if model.fluid.is_some() {
+    if !with_drag {
+        // (the caller has them)
+    } else if model.fluid.is_some() {
         drag_stage(model, &data.vr, &mut data.drag);
     } else {
         data.drag.iter_mut().for_each(|d| *d = S6::zero());

@@ -605,6 +605,9 @@ pub(crate) struct Breakdown {
     qd: Vec<f64>,
     qdd: Vec<f64>,
     rows: usize,
+    /// The block's body drag wrenches, when every sample brought them (`6 n` a sample).
+    drag: Vec<f64>,
+    given: bool,
     parts: Vec<f64>,
     work: TermsWork,
 }
@@ -620,16 +623,20 @@ impl Breakdown {
             qd: vec![0.0; BREAKDOWN_ROWS * nv],
             qdd: vec![0.0; BREAKDOWN_ROWS * nv],
             rows: 0,
+            drag: vec![0.0; BREAKDOWN_ROWS * 6 * model.dof()],
+            given: true,
             parts: vec![0.0; BREAKDOWN_ROWS * TERM_NAMES.len() * nv],
             work: TermsWork::new(model),
         }
     }
 
-    /// Add a sample's state `(q, v, v̇)` (`nq`, `nv`, `nv`); a full block's breakdown goes
-    /// into `terms` (the joints' entries of each part, [`TERM_NAMES`]' order).
+    /// Add a sample's state `(q, v, v̇)` (`nq`, `nv`, `nv`) and, if the plant has just
+    /// computed them at that `(q, v)`, its bodies' drag wrenches (`Data::drag`); a full
+    /// block's breakdown goes into `terms` (the joints' entries of each part, [`TERM_NAMES`]'
+    /// order).
     #[allow(clippy::needless_range_loop, clippy::manual_memcpy)]
-    pub(crate) fn push(&mut self, model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], terms: &mut [Vec<f64>]) {
-        let (nq, nv, r) = (model.nq(), model.nv(), self.rows);
+    pub(crate) fn push(&mut self, model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], drag: Option<&[crate::spatial::S6]>, terms: &mut [Vec<f64>]) {
+        let (nq, nv, n, r) = (model.nq(), model.nv(), model.dof(), self.rows);
         // (indexed, as in `Plant::eval`)
         for j in 0..nq {
             self.q[r * nq + j] = q[j];
@@ -637,6 +644,16 @@ impl Breakdown {
         for j in 0..nv {
             self.qd[r * nv + j] = qd[j];
             self.qdd[r * nv + j] = qdd[j];
+        }
+        match drag {
+            Some(d) if self.given => {
+                for i in 0..n {
+                    let (w, v) = (d[i].w.0, d[i].v.0);
+                    let o = &mut self.drag[(r * n + i) * 6..(r * n + i + 1) * 6];
+                    (o[0], o[1], o[2], o[3], o[4], o[5]) = (w[0], w[1], w[2], v[0], v[1], v[2]);
+                }
+            }
+            _ => self.given = false,
         }
         self.rows += 1;
         if self.rows == BREAKDOWN_ROWS {
@@ -652,7 +669,8 @@ impl Breakdown {
         }
         let m = TERM_NAMES.len() * nv;
         let parts = &mut self.parts[..r * m];
-        torque_terms_rows(model, &mut self.work, &self.q[..r * nq], &self.qd[..r * nv], &self.qdd[..r * nv], parts);
+        let drag = self.given.then(|| &self.drag[..r * 6 * n]);
+        torque_terms_rows(model, &mut self.work, &self.q[..r * nq], &self.qd[..r * nv], &self.qdd[..r * nv], drag, parts);
         for row in parts.chunks_exact(m) {
             for (k, p) in row.chunks_exact(nv).enumerate() {
                 push_few(&mut terms[k], &p[nv - n..]);
@@ -721,7 +739,9 @@ fn record(
     }
     if let Some(terms) = terms {
         // τ = Σ_k τ^k(q, q̇, q̈) + G² J_m q̈ + τ_f(q̇)
-        terms.push(model, q, qd, qdd, &mut out.terms);
+        // the plant's drag at this (q, q̇), from the evaluation above (in a fluid)
+        let drag = model.fluid.is_some().then_some(&plant.data.drag[..n]);
+        terms.push(model, q, qd, qdd, drag, &mut out.terms);
         let base = TERM_NAMES.len();
         for i in 0..n {
             out.terms[base].push(plant.armature[i] * qdd[i]);
