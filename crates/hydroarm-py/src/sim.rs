@@ -81,22 +81,17 @@ fn series<'py>(py: Python<'py>, x: Vec<f64>, n: Option<usize>) -> PyResult<Bound
     })
 }
 
-/// A flat `(N·n)` series as `(N, n)` ([`series`]).
-fn rows<'py>(py: Python<'py>, x: Vec<f64>, n: usize) -> PyResult<Bound<'py, PyAny>> {
-    series(py, x, Some(n))
-}
-
 fn trajectory_dict<'py>(py: Python<'py>, r: Trajectory) -> PyResult<Bound<'py, PyDict>> {
     let n = r.dof;
     let samples = r.t.len();
     let d = PyDict::new(py);
     d.set_item("t", series(py, r.t, None)?)?;
     for (name, x) in [("q", r.q), ("qd", r.qd), ("qdd", r.qdd), ("tau", r.tau), ("q_ref", r.q_ref), ("qd_ref", r.qd_ref), ("qdd_ref", r.qdd_ref)] {
-        d.set_item(name, rows(py, x, n)?)?;
+        d.set_item(name, series(py, x, Some(n))?)?;
     }
     let terms = PyDict::new(py);
     for (name, x) in BREAKDOWN_NAMES.iter().zip(r.terms) {
-        terms.set_item(*name, rows(py, x, n)?)?;
+        terms.set_item(*name, series(py, x, Some(n))?)?;
     }
     d.set_item("terms", terms)?;
     d.set_item("steps", r.steps)?;
@@ -111,10 +106,10 @@ fn trajectory_dict<'py>(py: Python<'py>, r: Trajectory) -> PyResult<Bound<'py, P
             ("demand", v.demand, 6),
             ("delivered", v.delivered, 6),
         ] {
-            vd.set_item(name, rows(py, x, w)?)?;
+            vd.set_item(name, series(py, x, Some(w))?)?;
         }
         let m = v.thruster_names.len();
-        vd.set_item("thrust", if m > 0 { rows(py, v.thrust, m)? } else { numpy::PyArray2::<f64>::zeros(py, [samples, 0], false).into_any() })?;
+        vd.set_item("thrust", if m > 0 { series(py, v.thrust, Some(m))? } else { numpy::PyArray2::<f64>::zeros(py, [samples, 0], false).into_any() })?;
         vd.set_item("thruster_names", v.thruster_names)?;
         d.set_item("vehicle", vd)?;
     }

@@ -214,12 +214,13 @@ fn terms_kinematics<T: Real>(model: &Model, data: &mut Data<T>, q: &[T], qd: &[T
         data.current[i] = u;
         data.vr[i] = S6::new(v.w, v.v - u);
     }
-    if !with_drag {
-        // (the caller has them)
-    } else if model.fluid.is_some() {
-        drag_stage(model, &data.vr, &mut data.drag);
-    } else {
-        data.drag.iter_mut().for_each(|d| *d = S6::zero());
+    // (without: the caller has them)
+    if with_drag {
+        if model.fluid.is_some() {
+            drag_stage(model, &data.vr, &mut data.drag);
+        } else {
+            data.drag.iter_mut().for_each(|d| *d = S6::zero());
+        }
     }
 }
 

@@ -170,6 +170,9 @@ pub struct Mask<const W: usize>(pub [u64; W]);
 /// `self` op `b` lane by lane, written out for each lane index `$k` (straight-line code:
 /// a loop `for k in 0..W` per operation would leave LLVM thousands of loops to rotate and
 /// unroll in every inlined kernel, minutes of compile time, for the same instructions).
+/// (`math::each` does the same for code generic over `W`, by a `match` on it; used here,
+/// for every lane operation of every kernel, it brought the crate's build from 56 s back
+/// to 3 min 45 s.)
 macro_rules! lanewise {
     ([$($k:literal)*], $a:expr, |$x:ident| $e:expr) => {{
         let a = $a.0;
