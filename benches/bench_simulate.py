@@ -13,11 +13,13 @@ hydroarm's time includes building the run, the feedforward and filling the resul
 The physics is not the same — MuJoCo's fluid model has no added-mass inertia in the mass
 matrix and no strip drag — so this compares cost per step of comparable work, not results.
 
-Run: ``.venv/bin/python benches/bench_simulate.py`` (about ten seconds).
+Run: ``.venv/bin/python benches/bench_simulate.py`` (about ten seconds; ``--repeat 25`` on a
+busy host, where five rounds' best can still be a slow one).
 """
 
 from __future__ import annotations
 
+import argparse
 import platform
 import subprocess
 import time
@@ -113,6 +115,9 @@ def best_of(f, repeat: int) -> float:
 
 
 def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeat", type=int, default=5, help="interleaved rounds (default 5; more on a busy host); the best of each is reported")
+    args = ap.parse_args()
     import mujoco
     from mujoco import rollout
 
@@ -161,7 +166,7 @@ def main() -> None:
     ours_cli()
     # interleaved rounds, best of each
     t_mj, t_ha, t_cli = [], [], []
-    for _ in range(5):
+    for _ in range(args.repeat):
         t_mj.append(best_of(mj, 2))
         t_ha.append(best_of(ours, 2))
         t_cli.append(best_of(ours_cli, 2))

@@ -16,7 +16,7 @@
 //! its own axes, Fossen's order (see `docs/hydrodynamics.md`).
 
 use crate::simd::Real;
-use crate::spatial::{mul6_by, skew, Mat3, Mat6, Pose, S6};
+use crate::spatial::{mul6_by, skew, Mat3, Mat6, Pose, Vec3, S6, V3};
 
 /// A quadratic damping term between axes, Fossen's order (0-based): the force on axis `i`
 /// is `-c · g(n_k) · n_j`, with `g(x) = |x|` (`abs`) or `x` — gz-sim's `<xUabsV>` and `<xUV>`.
@@ -85,26 +85,70 @@ impl Lumped {
         0.5 * (m + m.transpose())
     }
 
-    /// The damping, ready for [`lumped_damping_t`].
+    /// The damping, ready for [`lumped_damping_t`]. Where the lumped frame's axes are the
+    /// link's up to order and sign (a vehicle's hull in Fossen's axes, turned 180° about
+    /// `x`; a link's drag in its own axes), `Rᵀ` is a signed permutation, `(Rᵀ x)_k =
+    /// s_k x_σ(k)`, and is folded into the coefficients so that the wrench needs no
+    /// rotation: `Q'_σ(k) = Q_k`, `D' = Pᵀ D P` (`P` the permutation on both halves), and a
+    /// cross term `(i, j, k, c)` becomes `(σi, σj, σk, c s_i s_j s_k)` (`s_k` left out where
+    /// `|n_k|`). The numbers are the same to rounding.
     pub fn damping(&self) -> LumpedDamping {
-        let x = self.motion_transform();
+        let r = self.placement.rotation();
+        let p = self.placement.origin();
         let q = self.quadratic;
-        LumpedDamping {
-            x,
-            xt: x.transpose(),
-            linear: swap(&self.linear),
-            has_linear: self.linear != Mat6::zeros(),
-            quadratic: [q[3], q[4], q[5], q[0], q[1], q[2]],
-            cross: self.cross.iter().map(|t| ([(t.i + 3) % 6, (t.j + 3) % 6, (t.k + 3) % 6], t.c, t.abs)).collect(),
+        let linear = swap(&self.linear);
+        let quadratic = [q[3], q[4], q[5], q[0], q[1], q[2]];
+        let cross: Vec<_> = self.cross.iter().map(|t| ([(t.i + 3) % 6, (t.j + 3) % 6, (t.k + 3) % 6], t.c, t.abs)).collect();
+        let has_linear = self.linear != Mat6::zeros();
+        let point = (p != Vec3::zeros()).then_some(p);
+        let Some(perm3) = signed_permutation(&r.transpose()) else {
+            return LumpedDamping { rotation: Some(r), point, linear, has_linear, quadratic, cross };
+        };
+        // the same permutation on both halves, [ω; v]
+        let perm: [(usize, f64); 6] = std::array::from_fn(|k| (perm3[k % 3].0 + 3 * (k / 3), perm3[k % 3].1));
+        let ps = Mat6::from_fn(|row, col| if perm[row].0 == col { perm[row].1 } else { 0.0 });
+        let mut folded = [0.0; 6];
+        for (k, &(m, _)) in perm.iter().enumerate() {
+            folded[m] = quadratic[k];
         }
+        let cross = cross
+            .iter()
+            .map(|&([i, j, k], c, abs)| {
+                let sign = perm[i].1 * perm[j].1 * if abs { 1.0 } else { perm[k].1 };
+                ([perm[i].0, perm[j].0, perm[k].0], c * sign, abs)
+            })
+            .collect();
+        LumpedDamping { rotation: None, point, linear: ps.transpose() * linear * ps, has_linear, quadratic: folded, cross }
     }
 }
 
-/// A lumped body's damping, in hydroarm's order, with its transforms.
+/// `Some(σ, s)` where the rotation `m` is a signed permutation, row `k` having its one
+/// nonzero `s_k = ±1` in column `σ(k)` (to rounding: a turn by a multiple of 90° leaves
+/// sines of about 1e-16, which are dropped).
+fn signed_permutation(m: &Mat3) -> Option<[(usize, f64); 3]> {
+    const TOL: f64 = 1e-12;
+    let mut perm = [(0, 0.0); 3];
+    let mut used = [false; 3];
+    for (k, slot) in perm.iter_mut().enumerate() {
+        let mut big = (0..3).filter(|&c| m[(k, c)].abs() > TOL);
+        let (Some(c), None) = (big.next(), big.next()) else { return None };
+        if (m[(k, c)].abs() - 1.0).abs() > TOL || used[c] {
+            return None;
+        }
+        used[c] = true;
+        *slot = (c, m[(k, c)].signum());
+    }
+    Some(perm)
+}
+
+/// A lumped body's damping, in hydroarm's order, with its placement.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LumpedDamping {
-    x: Mat6,
-    xt: Mat6,
+    /// `R`, the lumped frame's axes in the link's; `None` where it is folded into the
+    /// coefficients ([`Lumped::damping`]).
+    rotation: Option<Mat3>,
+    /// `p`, its origin in the link frame; `None` at the link's origin.
+    point: Option<Vec3>,
     linear: Mat6,
     has_linear: bool,
     quadratic: [f64; 6],
@@ -116,9 +160,10 @@ pub struct LumpedDamping {
 /// body's velocity relative to the fluid `vr`: `-Xᵀ (D n + Q |n| ∘ n)`, `n = X v_r`.
 #[inline(always)]
 pub fn lumped_damping_t<T: Real>(d: &LumpedDamping, vr: &S6<T>) -> S6<T> {
-    let (x, xt, linear) = (d.x.as_slice(), d.xt.as_slice(), d.linear.as_slice());
+    let linear = d.linear.as_slice();
     damping_wrench(
-        (|k| T::splat(x[k]), |k| T::splat(xt[k])),
+        d.rotation.as_ref().map(|r| |k: usize| T::splat(r.as_slice()[k])),
+        d.point.as_ref().map(V3::splat),
         d.has_linear.then_some(|k| T::splat(linear[k])),
         |k| (d.quadratic[k] != 0.0).then(|| T::splat(d.quadratic[k])),
         d.cross.iter().map(|&(ijk, c, abs)| (ijk, T::splat(c), abs)),
@@ -126,19 +171,33 @@ pub fn lumped_damping_t<T: Real>(d: &LumpedDamping, vr: &S6<T>) -> S6<T> {
     )
 }
 
-/// `-Xᵀ (D n + Q |n| ∘ n + cross terms)`, `n = X v_r`, from the matrices' entries
-/// (column-major: `X`, `Xᵀ`, and `D` where there is one), each axis's quadratic coefficient
-/// (`None`: nil) and the cross terms `([i, j, k], c, abs)`: one lumped body's constants in
-/// every lane, or a value per lane.
+/// `-Xᵀ (D n + Q |n| ∘ n + cross terms)`, `n = X v_r`, for `X` the motion transform to the
+/// lumped frame at `p` with axes `R`: `n = [Rᵀ ω; Rᵀ (v + ω × p)]` and `Xᵀ [m; f] = [R m +
+/// p × R f; R f]`. From `R`'s entries (column-major; `None` where it is folded into the
+/// coefficients), `p` (`None`: the origin), `D`'s entries where there is one, each axis's
+/// quadratic coefficient (`None`: nil) and the cross terms `([i, j, k], c, abs)`: one lumped
+/// body's constants in every lane, or a value per lane.
 #[inline(always)]
 fn damping_wrench<T: Real>(
-    (x, xt): (impl Fn(usize) -> T, impl Fn(usize) -> T),
+    rotation: Option<impl Fn(usize) -> T>,
+    point: Option<V3<T>>,
     linear: Option<impl Fn(usize) -> T>,
     quadratic: impl Fn(usize) -> Option<T>,
     cross: impl Iterator<Item = ([usize; 3], T, bool)>,
     vr: &S6<T>,
 ) -> S6<T> {
-    let n = mul6_by(x, vr);
+    let vp = match &point {
+        Some(p) => vr.w.cross_add(p, &vr.v),
+        None => vr.v,
+    };
+    let n = match &rotation {
+        // Rᵀ x: row i of Rᵀ is column i of R
+        Some(r) => {
+            let rt = |x: &V3<T>| V3(std::array::from_fn(|i| r(3 * i) * x.0[0] + r(3 * i + 1) * x.0[1] + r(3 * i + 2) * x.0[2]));
+            S6::new(rt(&vr.w), rt(&vp))
+        }
+        None => S6::new(vr.w, vp),
+    };
     let mut f = match linear {
         Some(d) => mul6_by(d, &n),
         None => S6::zero(),
@@ -154,7 +213,18 @@ fn damping_wrench<T: Real>(
         let g = if abs { n[k].abs() } else { n[k] };
         f[i] = (c * g).mul_add(n[j], f[i]);
     }
-    -mul6_by(xt, &S6::from_array(f))
+    let f = S6::from_array(f);
+    let f = match &rotation {
+        Some(r) => {
+            let rm = |x: &V3<T>| V3(std::array::from_fn(|i| r(i) * x.0[0] + r(i + 3) * x.0[1] + r(i + 6) * x.0[2]));
+            S6::new(rm(&f.w), rm(&f.v))
+        }
+        None => f,
+    };
+    match &point {
+        Some(p) => -S6::new(p.cross_add(&f.v, &f.w), f.v),
+        None => -f,
+    }
 }
 
 /// A lumped body's damping with a value per lane (a design study's variants of one arm):
@@ -162,8 +232,10 @@ fn damping_wrench<T: Real>(
 /// over the same pattern ([`LumpedLanes::share`]).
 #[derive(Clone, Debug)]
 pub(crate) struct LumpedLanes<T: Real> {
-    x: [T; 36],
-    xt: [T; 36],
+    /// `R`, where some lane has one (those folded then take the identity).
+    rotation: Option<[T; 9]>,
+    /// `p`, where some lane has one (the others take zero).
+    point: Option<V3<T>>,
     /// `D`, where some lane has one.
     linear: Option<[T; 36]>,
     /// Each axis's `Q`, where some lane has one.
@@ -177,8 +249,12 @@ impl<T: Real> LumpedLanes<T> {
         let mat = |f: fn(&LumpedDamping) -> &Mat6| -> [T; 36] { std::array::from_fn(|e| T::from_fn(|k| f(lane(k)).as_slice()[e])) };
         let first = lane(0);
         LumpedLanes {
-            x: mat(|d| &d.x),
-            xt: mat(|d| &d.xt),
+            rotation: (0..T::LANES).any(|k| lane(k).rotation.is_some()).then(|| {
+                std::array::from_fn(|e| T::from_fn(|k| lane(k).rotation.unwrap_or_else(Mat3::identity).as_slice()[e]))
+            }),
+            point: (0..T::LANES)
+                .any(|k| lane(k).point.is_some())
+                .then(|| V3(std::array::from_fn(|a| T::from_fn(|k| lane(k).point.map_or(0.0, |p| p[a]))))),
             linear: (0..T::LANES).any(|k| lane(k).has_linear).then(|| mat(|d| &d.linear)),
             quadratic: std::array::from_fn(|a| {
                 (0..T::LANES).any(|k| lane(k).quadratic[a] != 0.0).then(|| T::from_fn(|k| lane(k).quadratic[a]))
@@ -197,7 +273,8 @@ impl<T: Real> LumpedLanes<T> {
     #[inline(always)]
     pub fn wrench(&self, vr: &S6<T>) -> S6<T> {
         damping_wrench(
-            (|k| self.x[k], |k| self.xt[k]),
+            self.rotation.as_ref().map(|r| |k: usize| r[k]),
+            self.point,
             self.linear.as_ref().map(|d| |k: usize| d[k]),
             |k| self.quadratic[k],
             self.cross.iter().copied(),
@@ -238,16 +315,9 @@ mod tests {
         assert!((e_body - e_l).abs() < 1e-12 * e_l.abs());
     }
 
-    #[test]
-    fn damping_dissipates_and_is_exact_at_the_point() {
-        let l = sample();
-        let d = l.damping();
-        let vr = S6::<f64>::from_array([0.3, -0.2, 0.1, 0.5, 1.2, -0.4]);
-        let f = lumped_damping_t(&d, &vr);
-        // (cross terms may feed energy between axes: power is checked without them, in the
-        // engine's tests)
-        let (fa, va) = (f.to_array(), vr.to_array());
-        // by hand: the point's velocity in L, Fossen's order, and the wrench moved back
+    /// The damping wrench `-Xᵀ P (D_L n + Q |n| ∘ n + cross)`, `n = P X v_r`, by hand, in
+    /// hydroarm's order `[moment; force]`.
+    fn by_hand(l: &Lumped, va: &[f64; 6]) -> [f64; 6] {
         let r = l.placement.rotation();
         let p = l.placement.origin();
         let w = Vec3::new(va[0], va[1], va[2]);
@@ -260,10 +330,69 @@ mod tests {
             fl[t.i] -= t.c * if t.abs { n[t.k].abs() } else { n[t.k] } * n[t.j];
         }
         let (force, moment) = (r * Vec3::new(fl[0], fl[1], fl[2]), r * Vec3::new(fl[3], fl[4], fl[5]));
-        let expected = [moment + p.cross(&force), force];
-        for k in 0..3 {
-            assert!((fa[k] - expected[0][k]).abs() < 1e-12, "moment {k}");
-            assert!((fa[k + 3] - expected[1][k]).abs() < 1e-12, "force {k}");
+        let m = moment + p.cross(&force);
+        [m.x, m.y, m.z, force.x, force.y, force.z]
+    }
+
+    #[test]
+    fn damping_dissipates_and_is_exact_at_the_point() {
+        let l = sample();
+        let d = l.damping();
+        assert!(d.rotation.is_some(), "a general placement keeps its rotation");
+        let vr = S6::<f64>::from_array([0.3, -0.2, 0.1, 0.5, 1.2, -0.4]);
+        let f = lumped_damping_t(&d, &vr).to_array();
+        // (cross terms may feed energy between axes: power is checked without them, in the
+        // engine's tests)
+        let expected = by_hand(&l, &vr.to_array());
+        for k in 0..6 {
+            assert!((f[k] - expected[k]).abs() < 1e-12, "entry {k}: {} against {}", f[k], expected[k]);
         }
+    }
+
+    #[test]
+    fn axis_aligned_frames_fold_into_the_coefficients() {
+        // axes along the link's up to order and sign, at the origin or off it: no rotation
+        // left, the same wrench (full linear damping, cross terms of both kinds on mixed axes)
+        use std::f64::consts::{FRAC_PI_2, PI};
+        let mut l = sample();
+        l.linear = Mat6::from_fn(|i, j| ((i * 5 + j * 3) % 7) as f64 * 0.3);
+        l.cross.push(CrossTerm { i: 3, j: 5, k: 1, c: 0.7, abs: false });
+        let at = Pose::translation(Vec3::new(0.07, -0.02, 0.11));
+        let turns = [
+            Pose::identity(),
+            Pose::rot_x(PI),
+            Pose::rot_z(FRAC_PI_2),
+            Pose::rot_z(-FRAC_PI_2).then(&Pose::rot_x(FRAC_PI_2)),
+            Pose::rot_axis(&Vec3::y(), PI).then(&Pose::rot_z(PI)),
+            at,
+            at.then(&Pose::rot_x(PI)),
+            at.then(&Pose::rot_z(FRAC_PI_2)),
+        ];
+        let vr = S6::<f64>::from_array([0.3, -0.2, 0.1, 0.5, 1.2, -0.4]);
+        for (t, turn) in turns.iter().enumerate() {
+            let l = Lumped { placement: *turn, ..l.clone() };
+            let d = l.damping();
+            assert!(d.rotation.is_none(), "turn {t} is folded");
+            let f = lumped_damping_t(&d, &vr).to_array();
+            let expected = by_hand(&l, &vr.to_array());
+            for k in 0..6 {
+                assert!((f[k] - expected[k]).abs() < 1e-12, "turn {t}, entry {k}: {} against {}", f[k], expected[k]);
+            }
+            // one lane folded beside one that is not: the lanes keep the rotation (a turn that
+            // permutes the axes permutes the cross terms too, and such lanes don't share)
+            let general = Lumped { placement: sample().placement, ..l.clone() }.damping();
+            if !LumpedLanes::<f64>::share(&d, &general) {
+                assert!(![0, 1, 4, 5, 6].contains(&t), "sign changes keep the cross terms' axes");
+                continue;
+            }
+            let lanes = LumpedLanes::<crate::simd::F64x2>::from_lanes(|k| if k == 0 { &d } else { &general });
+            let w = lanes.wrench(&S6::from_array(vr.to_array().map(crate::simd::F64x2::splat))).to_array();
+            let g = lumped_damping_t(&general, &vr).to_array();
+            for k in 0..6 {
+                assert!((w[k].lane(0) - f[k]).abs() < 1e-12 && (w[k].lane(1) - g[k]).abs() < 1e-12, "lanes, turn {t}, entry {k}");
+            }
+        }
+        // turned by other than quarter turns: the rotation is kept
+        assert!(Lumped { placement: Pose::rot_x(0.3), ..l.clone() }.damping().rotation.is_some());
     }
 }
