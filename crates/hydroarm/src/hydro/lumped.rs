@@ -165,7 +165,8 @@ pub fn lumped_damping_t<T: Real>(d: &LumpedDamping, vr: &S6<T>) -> S6<T> {
         d.rotation.as_ref().map(|r| |k: usize| T::splat(r.as_slice()[k])),
         d.point.as_ref().map(V3::splat),
         d.has_linear.then_some(|k| T::splat(linear[k])),
-        |k| (d.quadratic[k] != 0.0).then(|| T::splat(d.quadratic[k])),
+        // (all six, nil ones too: three operations each cost less than a branch each)
+        |k| Some(T::splat(d.quadratic[k])),
         d.cross.iter().map(|&(ijk, c, abs)| (ijk, T::splat(c), abs)),
         vr,
     )
