@@ -2,7 +2,9 @@
 //! built-in vehicle and the seed arm, in water: 1,000 random states, best of 15 rounds of 50
 //! passes. The best round is steady to about 1% on a busy machine, where whole simulations
 //! vary by 10% and more, so this is the one to compare two builds of the engine with:
-//! `cargo run --release --example bench_one_state`.
+//! `cargo run --release --example bench_one_state`. On a host whose hypervisor takes a share
+//! of the time (`st` in `vmstat`: 50% on some), shorter rounds find the quiet stretches:
+//! `BENCH_PASSES=1 BENCH_ROUNDS=3000` (a millisecond a round).
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -12,6 +14,8 @@ use hydroarm::{forward_dynamics, inverse_dynamics, io, Data};
 type State = (Vec<f64>, Vec<f64>, Vec<f64>);
 
 fn main() {
+    let env = |k: &str, d: usize| std::env::var(k).ok().and_then(|x| x.parse().ok()).unwrap_or(d);
+    let (passes, rounds) = (env("BENCH_PASSES", 50), env("BENCH_ROUNDS", 15));
     for name in ["bluerov2_alpha5", "lin2010"] {
         let m = io::load_builtin(name).unwrap();
         let mut data = Data::new(&m);
@@ -32,9 +36,8 @@ fn main() {
             })
             .collect();
         let mut best = [f64::INFINITY; 2];
-        let passes = 50;
         let per_call = (passes * states.len()) as f64;
-        for _ in 0..15 {
+        for _ in 0..rounds {
             let mut s = 0.0;
             let t = Instant::now();
             for _ in 0..passes {
