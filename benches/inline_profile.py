@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import re
 import subprocess
 
 
@@ -69,7 +70,12 @@ def chains(binary: str, addresses) -> dict:
 
 
 def short(name: str) -> str:
-    return name.split("<")[0].split("::")[-1] or name
+    """A function's own name: generic arguments and paths dropped (``<A as B>::eval``: ``eval``)."""
+    while True:
+        stripped = re.sub(r"<[^<>]*>", "", name)
+        if stripped == name:
+            return name.split("::")[-1]
+        name = stripped
 
 
 def main() -> None:
