@@ -312,6 +312,9 @@ struct Plant<'a> {
     u: Vec<f64>,
     /// Held thrust commands (or, without thrusters, the demanded wrench itself).
     cmd: Vec<f64>,
+    /// The wrench the held commands deliver, `B f` (set with them: without lag it is the
+    /// same at every stage of the step).
+    held: [f64; 6],
     chart: Chart,
     q: Vec<f64>,
     tau: Vec<f64>,
@@ -321,6 +324,11 @@ struct Plant<'a> {
 impl Plant<'_> {
     fn n(&self) -> usize {
         self.model.dof()
+    }
+
+    /// Take new commands: `held = B f` (the wrench itself without thrusters).
+    fn hold(&mut self) {
+        self.held = if self.thrusters.is_empty() { std::array::from_fn(|r| self.cmd[r]) } else { self.alloc.wrench(&self.cmd) };
     }
 
     /// The thrusts acting at `y` (its thruster states, or the commands).
@@ -340,15 +348,11 @@ impl Rhs for Plant<'_> {
         self.chart.point(y, n, &mut self.q);
         let v = &y[6 + n..12 + 2 * n];
         // τ_0 = B f (or the wrench itself without thrusters) ;  τ_j = u - friction(q̇)
-        let w = if self.thrusters.is_empty() {
-            std::array::from_fn(|r| self.cmd[r])
-        } else {
-            if self.lag {
-                self.thrust.copy_from_slice(&y[12 + 2 * n..]);
-            } else {
-                self.thrust.copy_from_slice(&self.cmd);
-            }
+        let w = if self.lag {
+            self.thrust.copy_from_slice(&y[12 + 2 * n..]);
             self.alloc.wrench(&self.thrust)
+        } else {
+            self.held
         };
         self.tau[..6].copy_from_slice(&w);
         for i in 0..n {
@@ -494,6 +498,7 @@ pub(crate) fn simulate_vehicle(
         lag,
         u: vec![0.0; n],
         cmd: vec![0.0; if mt > 0 { mt } else { 6 }],
+        held: [0.0; 6],
         chart: Chart { p: Vec3::zeros(), quat: [0.0, 0.0, 0.0, 1.0] },
         q: vec![0.0; 7 + n],
         tau: vec![0.0; nv],
@@ -557,6 +562,7 @@ pub(crate) fn simulate_vehicle(
         } else {
             plant.cmd.copy_from_slice(&wrench);
         }
+        plant.hold();
         if let Some(bad) = plant.u.iter().chain(plant.cmd.iter()).position(|x| !x.is_finite()) {
             return Err(Error::Simulation { time: t, message: format!("the command (entry {bad}) is not finite; the run diverged") });
         }
