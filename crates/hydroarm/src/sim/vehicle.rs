@@ -318,7 +318,6 @@ struct Plant<'a> {
     chart: Chart,
     q: Vec<f64>,
     tau: Vec<f64>,
-    thrust: Vec<f64>,
 }
 
 impl Plant<'_> {
@@ -349,8 +348,7 @@ impl Rhs for Plant<'_> {
         let v = &y[6 + n..12 + 2 * n];
         // τ_0 = B f (or the wrench itself without thrusters) ;  τ_j = u - friction(q̇)
         let w = if self.lag {
-            self.thrust.copy_from_slice(&y[12 + 2 * n..]);
-            self.alloc.wrench(&self.thrust)
+            self.alloc.wrench(&y[12 + 2 * n..])
         } else {
             self.held
         };
@@ -502,7 +500,6 @@ pub(crate) fn simulate_vehicle(
         chart: Chart { p: Vec3::zeros(), quat: [0.0, 0.0, 0.0, 1.0] },
         q: vec![0.0; 7 + n],
         tau: vec![0.0; nv],
-        thrust: vec![0.0; mt],
     };
     let dim = 12 + 2 * n + if lag { mt } else { 0 };
     let mut y = vec![0.0; dim];
