@@ -9,7 +9,7 @@ use crate::hydro::{Cylinder, DragCoefficient, Fluid};
 use crate::tests::{random_lumped, Lcg};
 use crate::joint::{Joint, JointKind};
 use crate::model::{Link, LinkSpec, Model, Payload, Thruster};
-use crate::spatial::{Mat3, Mat6, Pose, Vec3};
+use crate::spatial::{Mat3, Mat6, Pose, Vec3, V3};
 use crate::{base_wrench, forward_dynamics, forward_kinematics, inverse_dynamics, jacobian, mass_matrix, rnea, torque_terms, Terms};
 
 impl Lcg {
@@ -98,7 +98,8 @@ fn the_base_gravity_of_poses_is_the_gravity_rneas() {
         let mut rng = Lcg(7);
         for _ in 0..5 {
             let q = rng.q(m);
-            let got = crate::algo::kinematics::base_gravity(m, &mut data, &q);
+            let g0 = V3::from(base_pose(&q).rotation().transpose() * m.gravity);
+            let got = crate::algo::kinematics::base_gravity(m, &mut data, &g0, &q[7..]);
             let want = crate::gravity(m, &mut data, &q).unwrap();
             assert!(close(&got, &want[..6], 1e-12), "{}: {got:?} vs {:?}", m.name, &want[..6]);
         }

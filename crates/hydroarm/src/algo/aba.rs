@@ -2,7 +2,7 @@
 //! mass inside the articulated inertias (so the solve is implicit in the acceleration, never
 //! lagged).
 
-use super::floating::{from_free_flyer, split_base};
+use super::floating::{from_free_flyer, place_base, split_base};
 use super::coeffs::{BodyCoeffs, Coeffs};
 use super::forces::{body_force_t, vehicle_force_t, Terms};
 use super::rnea::{check_fext, check_q};
@@ -11,7 +11,7 @@ use crate::error::Result;
 use crate::joint::{placement_at, placements_t};
 use crate::model::Model;
 use crate::simd::Real;
-use crate::spatial::{Sym6, Vec6, S6, V3};
+use crate::spatial::{Pose, Sym6, Vec6, S6, V3};
 
 /// The articulated-body algorithm over any [`Real`]: `data.qdd` from `(q, q̇, τ)`, with
 /// `fext(i)` the external wrench on body `i`. Fills `data.xf, v, g, current, vr, drag, c,
@@ -204,6 +204,20 @@ pub(crate) fn aba_unchecked(
     if model.floating() {
         data.base_f = from_free_flyer(&tau[..6]);
     }
+    aba_split(model, data, q, qd, tau, fext, armature);
+}
+
+/// [`aba_unchecked`] on a floating model whose base pose is given (a simulation's chart):
+/// `q` holds the joints' positions only, `qd` and `tau` are whole (`nv`).
+pub(crate) fn aba_floating_at(model: &Model, data: &mut Data, base: Pose, q: &[f64], qd: &[f64], tau: &[f64], armature: Option<&[f64]>) {
+    place_base(model, data, base, Some(qd), None);
+    data.base_f = from_free_flyer(&tau[..6]);
+    aba_split(model, data, q, &qd[6..], tau, None, armature);
+}
+
+/// The recursion, once the base's state is in `data`: `q` and `qd` the joints' entries.
+#[inline(always)]
+fn aba_split(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], tau: &[f64], fext: Option<&[Vec6]>, armature: Option<&[f64]>) {
     #[cfg(target_arch = "x86_64")]
     if crate::simd::dispatch::has_avx2_fma() {
         // SAFETY: the CPU runs AVX2 and FMA.

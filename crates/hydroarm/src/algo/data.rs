@@ -56,6 +56,9 @@ pub struct Data<T: Real = f64> {
     /// Each body's force split by physical origin, in the order of
     /// [`TERM_NAMES`](super::TERM_NAMES), then transmitted to the parent (terms); `n × 7`.
     pub(crate) parts: Vec<[S6<T>; 7]>,
+    /// The net (weight less buoyancy) mass and first moment of the subtree at body `i`, in
+    /// its axes (the station keeping's `base_gravity`); `n`.
+    pub net: Vec<(T, V3<T>)>,
     /// Generalised forces (rnea): on a floating base the wrench on the vehicle `[force;
     /// moment]` (base frame, about its origin), then the joint torques; `nv`.
     pub tau: Vec<T>,
@@ -126,6 +129,7 @@ impl<T: Real> Data<T> {
             aq: s6(m),
             av: s6(m),
             parts: vec![[S6::zero(); 7]; m],
+            net: vec![(T::zero(), V3::zero()); m],
             tau: vec![T::zero(); n],
             qdd: vec![T::zero(); m],
             m: vec![T::zero(); m * m],

@@ -85,12 +85,18 @@ pub(crate) fn split_base<'a>(
     let Some(_) = &model.vehicle else {
         return (q, v.unwrap_or(&[]), a.unwrap_or(&[]));
     };
-    let x = base_pose(q);
-    let r = x.rotation();
+    place_base(model, data, base_pose(q), v, a);
+    (&q[7..], v.map_or(&[][..], |v| &v[6..]), a.map_or(&[][..], |a| &a[6..]))
+}
+
+/// [`split_base`] from the base's pose itself (a simulation's chart holds it as a rotation
+/// matrix, so it need not go through a quaternion): `data`'s base state, with gravity and the
+/// current in the base's axes. `v` and `a` are the base's six entries or more.
+pub(crate) fn place_base(model: &Model, data: &mut Data, x: Pose, v: Option<&[f64]>, a: Option<&[f64]>) {
+    let r = x.r;
     data.base_pose = x;
-    data.base_g = (r.transpose() * model.gravity).into();
-    data.base_u = model.fluid.map_or_else(V3::zero, |f| (r.transpose() * f.current).into());
+    data.base_g = r.tr_mul(&model.gravity.into());
+    data.base_u = model.fluid.map_or_else(V3::zero, |f| r.tr_mul(&f.current.into()));
     data.base_v = v.map_or_else(S6::zero, from_free_flyer);
     data.base_a = a.map_or_else(S6::zero, from_free_flyer);
-    (&q[7..], v.map_or(&[][..], |v| &v[6..]), a.map_or(&[][..], |a| &a[6..]))
 }

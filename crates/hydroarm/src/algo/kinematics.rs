@@ -37,31 +37,60 @@ fn compose_poses(model: &Model, data: &mut Data, base: Option<&Pose>) {
 
 /// The weight and buoyancy of the whole system as the wrench on a floating base: the base's
 /// six entries of `G(q)`, `[force; moment]` in its frame about its origin, without size
-/// checks. With `g₀` gravity in the base's axes, `(m_i, h_i)` each body's net (weight less
-/// buoyancy) mass and first moment in its own frame, and `(R_i, p_i)` its pose in the base
-/// frame (the vehicle's own: `(1, 0)`):
+/// checks, from gravity in the base's axes `g₀` and the joints' positions `qj`. With
+/// `(m_i, h_i)` each body's net (weight less buoyancy) mass and first moment in its own frame
+/// and `(R_i, p_i)` its placement in its parent:
 ///
 /// ```text
-/// τ₀ = [-M g₀;  g₀ × H],   M = Σ m_i,   H = Σ (R_i h_i + m_i p_i)
+/// τ₀ = [-M g₀;  g₀ × H],   (M, H) the subtree of the base, where a subtree at body i has
+/// M_i = m_i + Σ_children M_c,   H_i = h_i + Σ_children (R_c H_c + M_c p_c)
 /// ```
 ///
-/// one pass of poses where RNEA takes two of wrenches (the vehicle's station keeping takes it
-/// at every tick). Fills `data.xf` and `data.o` with the bodies' poses in the base frame
-/// (not the world's, as [`kinematics`] leaves them).
-pub(crate) fn base_gravity(model: &Model, data: &mut Data, q: &[f64]) -> [f64; 6] {
-    let (q, _, _) = split_base(model, data, q, None, None);
+/// one backward pass of a scalar and a 3-vector where RNEA takes two passes of wrenches (the
+/// vehicle's station keeping takes it at every tick). Fills `data.xf` and `data.net`.
+pub(crate) fn base_gravity(model: &Model, data: &mut Data, g0: &V3<f64>, qj: &[f64]) -> [f64; 6] {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::dispatch::has_avx2_fma() {
+        // SAFETY: the CPU runs AVX2 and FMA.
+        return unsafe { base_gravity_avx2(model, data, g0, qj) };
+    }
+    base_gravity_t(model, data, g0, qj)
+}
+
+/// [`base_gravity`] compiled with AVX2 (the joints' sines and cosines, four at a time, in
+/// vector instructions).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn base_gravity_avx2(model: &Model, data: &mut Data, g0: &V3<f64>, qj: &[f64]) -> [f64; 6] {
+    base_gravity_t(model, data, g0, qj)
+}
+
+#[inline(always)]
+fn base_gravity_t(model: &Model, data: &mut Data, g0: &V3<f64>, qj: &[f64]) -> [f64; 6] {
     let vehicle = model.vehicle.as_ref().expect("a floating model");
-    placements_t(&model.joints, q, &mut data.xf);
-    compose_poses(model, data, None);
+    placements_t(&model.joints, qj, &mut data.xf);
+    for (net, body) in data.net.iter_mut().zip(&model.bodies) {
+        *net = (body.net.0, V3::from(body.net.1));
+    }
     let (m0, h0) = vehicle.body.net;
     let (mut m, mut h) = (m0, V3::from(h0));
-    for (o, body) in data.o.iter().zip(&model.bodies) {
-        let (mi, hi) = body.net;
-        m += mi;
-        h = o.r.mul(&V3::from(hi)) + o.p.scale_add(mi, &h);
+    for i in (0..model.dof()).rev() {
+        let (mi, hi) = data.net[i];
+        let x = model.joints[i].pose_t(&data.xf[i]);
+        let moved = x.r.mul(&hi) + x.p.scale(mi);
+        match model.parents[i] {
+            Some(p) => {
+                let (mp, hp) = &mut data.net[p];
+                *mp += mi;
+                *hp += moved;
+            }
+            None => {
+                m += mi;
+                h += moved;
+            }
+        }
     }
-    let g = data.base_g;
-    let (f, n) = (g.scale(-m), g.cross(&h));
+    let (f, n) = (g0.scale(-m), g0.cross(&h));
     [f.0[0], f.0[1], f.0[2], n.0[0], n.0[1], n.0[2]]
 }
 

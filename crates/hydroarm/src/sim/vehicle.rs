@@ -35,14 +35,14 @@ use super::reference::SampleRefs;
 use super::kernels::Kernels;
 use super::integrate::{Dopri5, Rhs, Rk4};
 use super::{push_few, Actuator, Breakdown, Integrator, Simulation, Trajectory};
-use crate::algo::aba::aba_unchecked;
-use crate::algo::floating::base_pose;
+use crate::algo::aba::aba_floating_at;
+use crate::algo::floating::quaternion_rotation;
 use crate::algo::kinematics::base_gravity;
 use crate::algo::rnea::rnea_unchecked;
 use crate::algo::{Data, Terms, TERM_NAMES};
 use crate::error::{Error, Result};
 use crate::model::{Model, Thruster};
-use crate::spatial::{skew, Mat3, Vec3};
+use crate::spatial::{Pose, Vec3, M3, V3};
 
 /// How a run on a floating model treats the vehicle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -226,11 +226,13 @@ impl Allocation {
     }
 }
 
-/// The chart of the vehicle's pose: its centre, `(p_c, q_c)` (quaternion `x y z w`).
+/// The chart of the vehicle's pose: its centre, `(p_c, q_c)` (quaternion `x y z w`), and the
+/// centre's rotation matrix `R_c`.
 #[derive(Clone, Copy, Debug)]
 struct Chart {
     p: Vec3,
     quat: [f64; 4],
+    rot: M3<f64>,
 }
 
 /// `a ⊗ b` for quaternions `x y z w`.
@@ -260,9 +262,49 @@ fn quat_exp(th: &Vec3) -> [f64; 4] {
     [k * th[0], k * th[1], k * th[2], c]
 }
 
+/// `Exp(θ)`, the rotation matrix of the rotation vector `θ` (Rodrigues):
+/// `I + a [θ]× + b [θ]×²`, `a = sin|θ| / |θ|`, `b = (1 - cos|θ|) / |θ|²`.
+fn rot_exp(th: &Vec3) -> M3<f64> {
+    let t2 = th.norm_squared();
+    // the series below 1e-2 rad, as in `quat_exp` (the first term left out is t⁸/9!)
+    let (a, b) = if t2 < 1e-4 {
+        (1.0 - t2 / 6.0 + t2 * t2 / 120.0 - t2 * t2 * t2 / 5040.0, 0.5 - t2 / 24.0 + t2 * t2 / 720.0 - t2 * t2 * t2 / 40320.0)
+    } else {
+        let t = t2.sqrt();
+        let (s, c) = t.sin_cos();
+        (s / t, (1.0 - c) / t2)
+    };
+    // [θ]×² = θ θᵀ - |θ|² I
+    let (x, y, z) = (th[0], th[1], th[2]);
+    M3([
+        [1.0 + b * (x * x - t2), a * z + b * x * y, -a * y + b * x * z],
+        [-a * z + b * x * y, 1.0 + b * (y * y - t2), a * x + b * y * z],
+        [a * y + b * x * z, -a * x + b * y * z, 1.0 + b * (z * z - t2)],
+    ])
+}
+
 impl Chart {
+    /// The chart centred on the pose `(p, quaternion)`.
+    fn at(p: Vec3, quat: [f64; 4]) -> Chart {
+        let r = quaternion_rotation(quat[0], quat[1], quat[2], quat[3]);
+        Chart { p, quat, rot: r.into() }
+    }
+
+    /// The vehicle's pose at chart coordinates `ξ = y[0..6]` as a pose, `(R_c Exp(θ), p_c + δp)`:
+    /// what the dynamics take, without the quaternion's round trip.
+    fn base(&self, y: &[f64]) -> Pose {
+        // (at the centre, each tick's first stage, the rotation is the centre's)
+        let r = if y[3..6].iter().all(|&x| x == 0.0) { self.rot } else { self.rot.matmul(&rot_exp(&Vec3::new(y[3], y[4], y[5]))) };
+        Pose { r, p: V3([self.p[0] + y[0], self.p[1] + y[1], self.p[2] + y[2]]) }
+    }
+
     /// The vehicle's pose `[p; quaternion]` at chart coordinates `ξ = y[0..6]`.
     fn pose(&self, y: &[f64]) -> [f64; 7] {
+        if y[..6].iter().all(|&x| x == 0.0) {
+            // at the centre (each tick's state, once recentred)
+            let (p, x) = (&self.p, &self.quat);
+            return [p[0], p[1], p[2], x[0], x[1], x[2], x[3]];
+        }
         let th = Vec3::new(y[3], y[4], y[5]);
         let quat = quat_mul(&self.quat, &quat_exp(&th));
         let norm = quat.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -278,24 +320,28 @@ impl Chart {
     /// Move the centre to the point `y` stands for, and `y`'s chart coordinates to zero.
     fn recentre(&mut self, y: &mut [f64]) {
         let x = self.pose(y);
-        self.p = Vec3::new(x[0], x[1], x[2]);
-        self.quat = [x[3], x[4], x[5], x[6]];
+        *self = Chart::at(Vec3::new(x[0], x[1], x[2]), [x[3], x[4], x[5], x[6]]);
         y[..6].iter_mut().for_each(|x| *x = 0.0);
     }
 }
 
-/// `J_r(θ)⁻¹`, the inverse of SO(3)'s right Jacobian.
-fn jr_inv(th: &Vec3) -> Mat3 {
-    let t2 = th.norm_squared();
-    let k = skew(th);
+/// The coefficient `c(θ)` of `J_r(θ)⁻¹ = I + [θ]×/2 + c [θ]×²`, the inverse of SO(3)'s right
+/// Jacobian, from `t2 = |θ|²`.
+fn jr_inv_c(t2: f64) -> f64 {
     // 1/θ² - (1 + cos θ)/(2θ sin θ) = 1/12 + θ²/720 + θ⁴/30240 + θ⁶/1209600 + …
-    let c = if t2 < 1e-2 {
+    if t2 < 1e-2 {
         1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0 + t2 * t2 * t2 / 1209600.0
     } else {
         let t = t2.sqrt();
         1.0 / t2 - (1.0 + t.cos()) / (2.0 * t * t.sin())
-    };
-    Mat3::identity() + 0.5 * k + c * k * k
+    }
+}
+
+/// `J_r(θ)⁻¹ ω = ω + θ × ω / 2 + c θ × (θ × ω)`.
+fn jr_inv_mul(th: &V3<f64>, w: &V3<f64>) -> V3<f64> {
+    let tw = th.cross(w);
+    let c = jr_inv_c(th.dot(th));
+    th.cross(&tw).scale(c) + tw.scale(0.5) + *w
 }
 
 /// The coupled plant: vehicle and arm under held joint torques and thrust commands.
@@ -344,7 +390,7 @@ impl Plant<'_> {
 impl Rhs for Plant<'_> {
     fn eval(&mut self, y: &[f64], dy: &mut [f64]) {
         let n = self.n();
-        self.chart.point(y, n, &mut self.q);
+        let base = self.chart.base(y);
         let v = &y[6 + n..12 + 2 * n];
         // τ_0 = B f (or the wrench itself without thrusters) ;  τ_j = u - friction(q̇)
         let w = if self.lag {
@@ -356,13 +402,12 @@ impl Rhs for Plant<'_> {
         for i in 0..n {
             self.tau[6 + i] = self.u[i] - self.actuators[i].friction(v[6 + i]);
         }
-        aba_unchecked(self.model, &mut self.data, &self.q, v, &self.tau, None, Some(&self.armature));
+        aba_floating_at(self.model, &mut self.data, base, &y[6..6 + n], v, &self.tau, Some(&self.armature));
         // δṗ = R v_lin ;  θ̇ = J_r(θ)⁻¹ ω ;  q̇_j = v_j ;  v̇ = ABA ;  ḟ = (f_cmd - f) / T
-        let r = self.data.base_pose.rotation();
-        let dp = r * Vec3::new(v[0], v[1], v[2]);
-        let dth = jr_inv(&Vec3::new(y[3], y[4], y[5])) * Vec3::new(v[3], v[4], v[5]);
-        dy[..3].copy_from_slice(dp.as_slice());
-        dy[3..6].copy_from_slice(dth.as_slice());
+        let dp = self.data.base_pose.r.mul(&V3([v[0], v[1], v[2]]));
+        let dth = jr_inv_mul(&V3([y[3], y[4], y[5]]), &V3([v[3], v[4], v[5]]));
+        dy[..3].copy_from_slice(&dp.0);
+        dy[3..6].copy_from_slice(&dth.0);
         dy[6..6 + n].copy_from_slice(&v[6..]);
         dy[6 + n..12 + 2 * n].copy_from_slice(&self.data.qdd);
         if self.lag {
@@ -418,20 +463,21 @@ struct VehicleController<'a> {
 }
 
 impl VehicleController<'_> {
-    /// The pose error at `q` (`[position; attitude]`, vehicle frame).
-    fn error(&self, q: &[f64]) -> [f64; 6] {
-        let x = base_pose(q);
-        let ep = x.rotation().transpose() * (Vec3::new(q[0], q[1], q[2]) - self.p_ref);
+    /// The pose error at `q` (`[position; attitude]`, vehicle frame), `r` the rotation of
+    /// `q`'s quaternion.
+    fn error(&self, q: &[f64], r: &M3<f64>) -> [f64; 6] {
+        let ep = r.tr_mul(&V3([q[0] - self.p_ref[0], q[1] - self.p_ref[1], q[2] - self.p_ref[2]])).0;
         let inv = [-self.quat_ref[0], -self.quat_ref[1], -self.quat_ref[2], self.quat_ref[3]];
         let qe = quat_mul(&inv, &[q[3], q[4], q[5], q[6]]);
         let s = if qe[3] < 0.0 { -2.0 } else { 2.0 };
         [ep[0], ep[1], ep[2], s * qe[0], s * qe[1], s * qe[2]]
     }
 
-    /// The demanded wrench at `(q, v)` with the arm's reference `(q_r, q̇_r, q̈_r)`.
+    /// The demanded wrench at `(q, v)` with the arm's reference `(q_r, q̇_r, q̈_r)`; `r` the
+    /// rotation of `q`'s quaternion.
     #[allow(clippy::too_many_arguments)]
-    fn command(&mut self, model: &Model, q: &[f64], v: &[f64], reference: (&[f64], &[f64], &[f64]), period: f64, out: &mut [f64; 6]) {
-        let e = self.error(q);
+    fn command(&mut self, model: &Model, q: &[f64], r: &M3<f64>, v: &[f64], reference: (&[f64], &[f64], &[f64]), period: f64, out: &mut [f64; 6]) {
+        let e = self.error(q, r);
         for (i, ek) in self.integral.iter_mut().zip(&e) {
             *i += ek * period;
         }
@@ -447,7 +493,7 @@ impl VehicleController<'_> {
             rnea_unchecked(model, &mut self.data, qf, vf, af, None, Terms::ALL);
             std::array::from_fn(|k| self.data.tau[k])
         } else {
-            base_gravity(model, &mut self.data, q)
+            base_gravity(model, &mut self.data, &r.tr_mul(&model.gravity.into()), &q[7..])
         };
         let c = self.control;
         for (k, o) in out.iter_mut().enumerate() {
@@ -497,7 +543,7 @@ pub(crate) fn simulate_vehicle(
         u: vec![0.0; n],
         cmd: vec![0.0; if mt > 0 { mt } else { 6 }],
         held: [0.0; 6],
-        chart: Chart { p: Vec3::zeros(), quat: [0.0, 0.0, 0.0, 1.0] },
+        chart: Chart::at(Vec3::zeros(), [0.0, 0.0, 0.0, 1.0]),
         q: vec![0.0; 7 + n],
         tau: vec![0.0; nv],
     };
@@ -553,7 +599,8 @@ pub(crate) fn simulate_vehicle(
         for i in 0..n {
             plant.u[i] = sim.actuators[i].limit(demand[i], v[6 + i]);
         }
-        vc.command(model, &q, &v, (tick.q, tick.qd, tick.qdd), period, &mut wrench);
+        // (the chart is centred on the tick's pose: its rotation is `q`'s)
+        vc.command(model, &q, &plant.chart.rot, &v, (tick.q, tick.qd, tick.qdd), period, &mut wrench);
         if mt > 0 {
             alloc.allocate(&wrench, &mut plant.cmd);
         } else {
@@ -646,6 +693,7 @@ fn record(
     let model = plant.model;
     let n = model.dof();
     plant.eval(y, dy);
+    plant.chart.point(y, n, &mut plant.q);
     let acc = &dy[6 + n..12 + 2 * n];
     if acc.iter().any(|a| !a.is_finite()) {
         return Err(Error::Simulation { time: t, message: "an acceleration is no longer finite; the run diverged".into() });
@@ -662,7 +710,7 @@ fn record(
     push_few(&mut out.qdd_ref, qddr);
     push_few(&mut vout.pose, &q[..7]);
     push_few(&mut vout.velocity, &v[..6]);
-    push_few(&mut vout.error, &vc.error(q));
+    push_few(&mut vout.error, &vc.error(q, &plant.data.base_pose.r));
     push_few(&mut vout.demand, demand);
     push_few(&mut vout.delivered, &plant.tau[..6]);
     if !plant.thrusters.is_empty() {
@@ -685,6 +733,25 @@ fn record(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::algo::floating::base_pose;
+    use crate::spatial::{skew, Mat3};
+
+    /// `J_r(θ)⁻¹` as a matrix.
+    fn jr_inv(th: &Vec3) -> Mat3 {
+        let k = skew(th);
+        Mat3::identity() + 0.5 * k + jr_inv_c(th.norm_squared()) * k * k
+    }
+
+    #[test]
+    fn jr_inv_mul_is_the_matrix_product() {
+        for a in [0.0, 1e-4, 0.05, 0.2, 1.5] {
+            let th = Vec3::new(0.3, -0.5, 0.8).normalize() * a;
+            let w = Vec3::new(0.4, 0.5, -0.6);
+            let got = jr_inv_mul(&th.into(), &w.into());
+            let want = jr_inv(&th) * w;
+            assert!((Vec3::new(got.0[0], got.0[1], got.0[2]) - want).norm() < 1e-15, "a = {a}");
+        }
+    }
     use crate::sim::ModelChoice;
 
     #[test]
@@ -748,7 +815,7 @@ mod tests {
 
     #[test]
     fn the_chart_keeps_a_unit_quaternion_and_its_rates_match_the_body_velocity() {
-        let c = Chart { p: Vec3::new(1.0, 2.0, 3.0), quat: [0.1, -0.2, 0.3, 0.9274] };
+        let c = Chart::at(Vec3::new(1.0, 2.0, 3.0), unit([0.1, -0.2, 0.3, 0.9274]));
         let y = [0.0, 0.0, 0.0, 0.3, -0.1, 0.2];
         let mut q = vec![0.0; 7];
         c.point(&y, 0, &mut q);
@@ -765,6 +832,27 @@ mod tests {
         let d = r1.transpose() * r2;
         let got = Vec3::new(d[(2, 1)] - d[(1, 2)], d[(0, 2)] - d[(2, 0)], d[(1, 0)] - d[(0, 1)]) / (2.0 * h);
         assert!((got - w).norm() < 1e-6, "{got} vs {w}");
+    }
+
+    fn unit(q: [f64; 4]) -> [f64; 4] {
+        let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+        q.map(|x| x / n)
+    }
+
+    #[test]
+    fn the_charts_pose_as_a_matrix_is_its_quaternions() {
+        // `base` (what the dynamics take) against `point` (what the run records), both sides
+        // of the series' threshold
+        let c = Chart::at(Vec3::new(1.0, -2.0, 0.5), unit([0.1, -0.2, 0.3, 0.9274]));
+        for a in [0.0, 1e-7, 1e-3, 9.9e-3, 1.01e-2, 0.3, 2.5] {
+            let th = Vec3::new(0.3, -0.5, 0.8).normalize() * a;
+            let y = [0.01, 0.02, -0.03, th[0], th[1], th[2]];
+            let mut q = vec![0.0; 7];
+            c.point(&y, 0, &mut q);
+            let (want, got) = (base_pose(&q), c.base(&y));
+            assert!((want.rotation() - got.rotation()).abs().max() < 4e-16, "a = {a}");
+            assert_eq!(want.p, got.p, "a = {a}");
+        }
     }
 
     use crate::sim::{simulate, Controller, Law, Reference};
