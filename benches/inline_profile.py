@@ -17,8 +17,9 @@ charges it to that frame's line and the call made there::
 
 (``--calls``: the function's call count, from ``callgrind_annotate --inclusive=yes`` or the
 run; the counts are then per call.) ``--line aba.rs:80`` instead lists the whole chains
-under one line of ``--within``. Valgrind 3.19 stops at some VEX encodings LLVM emits
-(``vmovq`` register to register): then a build differs by chance and the counts are lost.
+under one line of ``--within``. Valgrind 3.19 stops at a VEX encoding LLVM emits in some
+builds (``vmovq`` register to register, SIGILL): ``benches/valgrind_vmovq.py`` writes a copy
+of the binary it can run, for the counts.
 """
 
 from __future__ import annotations
