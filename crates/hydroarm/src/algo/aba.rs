@@ -11,7 +11,7 @@ use crate::error::Result;
 use crate::joint::{placement_at, placements_t};
 use crate::model::Model;
 use crate::simd::Real;
-use crate::spatial::{Pose, Sym6, Vec6, S6, V3};
+use crate::spatial::{Pose, Sym3, Sym6, Vec6, S6, V3};
 
 /// The articulated-body algorithm over any [`Real`]: `data.qdd` from `(q, q̇, τ)`, with
 /// `fext(i)` the external wrench on body `i`. Fills `data.xf, v, g, current, vr, drag, c,
@@ -146,45 +146,40 @@ pub(crate) fn aba_t<T: Real, C: Coeffs<T>>(
     }
 }
 
-/// `A⁻¹ b` for a symmetric positive definite 6×6 `A` (an articulated inertia), by `L D Lᵀ`
-/// over any [`Real`] (no square roots, no pivoting: `A` is positive definite).
+/// `I⁻¹ b` for a symmetric positive definite spatial inertia `I = [A B; Bᵀ C]` (an
+/// articulated inertia) by its 3×3 blocks and the Schur complement `S = C - Bᵀ A⁻¹ B`:
+///
+/// ```text
+/// y = A⁻¹ b_w ;  x_v = S⁻¹ (b_v - Bᵀ y) ;  x_w = y - A⁻¹ B x_v
+/// ```
+///
+/// over any [`Real`], the two 3×3 inverses by their adjugates. Two divisions in its chain,
+/// where a 6×6 `L D Lᵀ` has six pivots in series (the base's solve is on the floating ABA's
+/// path from the backward pass to the forward one).
 #[inline(always)]
-#[allow(clippy::needless_range_loop, clippy::assign_op_pattern)]
-pub(crate) fn solve_sym6<T: Real>(a: &Sym6<T>, b: &S6<T>) -> S6<T> {
-    let mut m = [[T::zero(); 6]; 6];
-    for (j, row) in m.iter_mut().enumerate() {
-        // (symmetric: column j is row j)
-        *row = a.col(j).to_array();
-    }
-    let mut x = b.to_array();
-    // factor in place: m[j][j] = D_j, m[i][j] = L_ij (i > j)
-    for j in 0..6 {
-        for k in 0..j {
-            let l = m[j][k] * m[k][k];
-            for i in j..6 {
-                m[i][j] = m[i][j] - m[i][k] * l;
-            }
-        }
-        let inv = T::splat(1.0) / m[j][j];
-        for i in j + 1..6 {
-            m[i][j] = m[i][j] * inv;
-        }
-    }
-    // L y = b ;  D z = y ;  Lᵀ x = z
-    for i in 0..6 {
-        for k in 0..i {
-            x[i] = x[i] - m[i][k] * x[k];
-        }
-    }
-    for i in 0..6 {
-        x[i] = x[i] / m[i][i];
-    }
-    for i in (0..6).rev() {
-        for k in i + 1..6 {
-            x[i] = x[i] - m[k][i] * x[k];
-        }
-    }
-    S6::from_array(x)
+pub(crate) fn solve_sym6<T: Real>(i: &Sym6<T>, b: &S6<T>) -> S6<T> {
+    let ai = inv_sym3(&i.a);
+    let bm = &i.b;
+    let w = ai.full().matmul(bm);
+    let y = ai.mul(&b.w);
+    // S = C - Bᵀ W, symmetric: its lower triangle
+    let btw = bm.transpose().matmul(&w);
+    let [c00, c10, c20, c11, c21, c22] = i.c.0;
+    let s = Sym3([c00 - btw.0[0][0], c10 - btw.0[0][1], c20 - btw.0[0][2], c11 - btw.0[1][1], c21 - btw.0[1][2], c22 - btw.0[2][2]]);
+    let xv = inv_sym3(&s).mul(&(b.v - bm.tr_mul(&y)));
+    S6 { w: y - w.mul(&xv), v: xv }
+}
+
+/// The inverse of a symmetric positive definite 3×3 matrix, by its adjugate over its
+/// determinant.
+#[inline(always)]
+fn inv_sym3<T: Real>(m: &Sym3<T>) -> Sym3<T> {
+    let [a, b, c, d, e, f] = m.0;
+    // m = [a b c; b d e; c e f]: the cofactors, then det = a c00 + b c10 + c c20
+    let (c00, c10, c20) = (d * f - e * e, c * e - b * f, b * e - c * d);
+    let (c11, c21, c22) = (a * f - c * c, b * c - a * e, a * d - b * b);
+    let k = T::splat(1.0) / (a * c00 + b * c10 + c * c20);
+    Sym3([c00 * k, c10 * k, c20 * k, c11 * k, c21 * k, c22 * k])
 }
 
 /// ABA without size checks, for one state; `armature` as in [`aba_t`]. Fills `data` as
@@ -260,4 +255,31 @@ pub fn forward_dynamics<'d>(
     check_fext(fext, model.dof())?;
     aba_unchecked(model, data, q, qd, tau, fext, None);
     Ok(&data.qdd)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spatial::Mat6;
+    use crate::tests::Lcg;
+
+    #[test]
+    fn the_block_solve_is_the_dense_one() {
+        // random articulated-like inertias: a rigid body's (mass m, centre c, inertia J) and
+        // an added part, over masses and sizes a vehicle and its arm span
+        let mut rng = Lcg(11);
+        for k in 0..200 {
+            let m = rng.uniform(0.1, 50.0);
+            let c = rng.vec3(0.5);
+            let l = Mat6::from_fn(|_, _| rng.next()) * (0.1 + k as f64 * 0.05);
+            let j = crate::spatial::Mat3::from_fn(|_, _| rng.next()) * 0.3;
+            let mut i = crate::spatial::rigid_inertia(m, &c, &(j * j.transpose() + crate::spatial::Mat3::identity() * 1e-3));
+            i += l * l.transpose();
+            let b = Vec6::from_fn(|_, _| rng.next() * 10.0);
+            let want = i.cholesky().unwrap().solve(&b);
+            let got = Vec6::from(solve_sym6(&Sym6::<f64>::splat(&i), &S6::from(&b)));
+            let cond = i.symmetric_eigenvalues().max() / i.symmetric_eigenvalues().min();
+            assert!((got - want).norm() < 1e-15 * cond * want.norm(), "{k}: {got} vs {want} (condition {cond:.1e})");
+        }
+    }
 }
