@@ -46,6 +46,16 @@ pub(crate) fn aba_t<T: Real, C: Coeffs<T>>(
     let (mut v, mut g, mut u) = (v0, g0, u0);
     // X_i = X_J(q_i), every joint's
     placements_t(&model.joints, q, &mut data.xf);
+    // the vehicle: I^A_0 = I_0 ;  p^A_0 = p_0(v_0) - f_thrust  (it needs no placement: here it
+    // runs while the placements' sines and cosines are still in flight)
+    let (mut ia0, mut pa0) = match &model.vehicle {
+        Some(vehicle) => {
+            let ui = if current.is_some() { Some(&u0) } else { None };
+            let p0 = vehicle_force_t(model, &vehicle.body, &v0, ui, &g0, Terms::ALL, None) - data.base_f;
+            (Sym6::splat_c(&vehicle.body.inertia_sym), p0)
+        }
+        None => (Sym6::zero(), S6::zero()),
+    };
     for i in 0..n {
         let joint = &model.joints[i];
         // v_i = X_i v_λ(i) + S_i q̇_i ;  c_i = v_i ×m S_i q̇_i ;  I^A_i = I_i ;  p^A_i = p_i(v_i)
@@ -82,15 +92,6 @@ pub(crate) fn aba_t<T: Real, C: Coeffs<T>>(
             *p -= *d;
         }
     }
-    // the vehicle: I^A_0 = I_0 ;  p^A_0 = p_0(v_0) - f_thrust
-    let (mut ia0, mut pa0) = match &model.vehicle {
-        Some(vehicle) => {
-            let ui = if current.is_some() { Some(&u0) } else { None };
-            let p0 = vehicle_force_t(model, &vehicle.body, &v0, ui, &g0, Terms::ALL, None) - data.base_f;
-            (Sym6::splat_c(&vehicle.body.inertia_sym), p0)
-        }
-        None => (Sym6::zero(), S6::zero()),
-    };
     for i in (0..n).rev() {
         // U_i = I^A_i S_i ;  D_i = S_iᵀ U_i + armature_i ;  u_i = τ_i - S_iᵀ p^A_i
         // (1 / D_i kept: the last pass multiplies by it, with no division in its chain)
