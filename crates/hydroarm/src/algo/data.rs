@@ -58,7 +58,7 @@ pub struct Data<T: Real = f64> {
     pub(crate) parts: Vec<[S6<T>; 7]>,
     /// The net (weight less buoyancy) mass and first moment of the subtree at body `i`, in
     /// its axes (the station keeping's `base_gravity`); `n`.
-    pub net: Vec<(T, V3<T>)>,
+    pub(crate) net: Vec<(T, V3<T>)>,
     /// Generalised forces (rnea): on a floating base the wrench on the vehicle `[force;
     /// moment]` (base frame, about its origin), then the joint torques; `nv`.
     pub tau: Vec<T>,

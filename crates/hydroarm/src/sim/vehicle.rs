@@ -734,6 +734,7 @@ fn record(
 mod tests {
     use super::*;
     use crate::algo::floating::base_pose;
+    use crate::sim::ModelChoice;
     use crate::spatial::{skew, Mat3};
 
     /// `J_r(θ)⁻¹` as a matrix.
@@ -752,7 +753,6 @@ mod tests {
             assert!((Vec3::new(got.0[0], got.0[1], got.0[2]) - want).norm() < 1e-15, "a = {a}");
         }
     }
-    use crate::sim::ModelChoice;
 
     #[test]
     fn allocation_meets_a_feasible_wrench_with_least_norm_and_respects_limits() {
