@@ -254,10 +254,12 @@ impl Reference {
     pub fn eval(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
         match self {
             Reference::Sines { offset, terms } => {
-                for i in 0..offset.len() {
-                    let sines = terms[i].iter().map(|s| (s.amplitude, std::f64::consts::TAU * s.frequency, s.phase));
-                    (q[i], qd[i], qdd[i]) = sum_of_sines(offset[i], sines, t);
+                #[cfg(target_arch = "x86_64")]
+                if crate::simd::dispatch::has_avx2_fma() {
+                    // SAFETY: the CPU runs AVX2 and FMA.
+                    return unsafe { sines_one_avx2(offset, terms, t, q, qd, qdd) };
                 }
+                sines_one(offset, terms, t, q, qd, qdd);
             }
             Reference::Quintic { start, goal, t_start, move_time } => {
                 // s(τ) = 10τ³ - 15τ⁴ + 6τ⁵, τ = (t - t_start)/T clamped to [0, 1]
@@ -286,6 +288,27 @@ impl Reference {
             }
         }
     }
+}
+
+/// [`Reference::eval`] of sums of sines at one time `t`.
+#[inline(always)]
+fn sines_one(offset: &[f64], terms: &[Vec<Sine>], t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+    for i in 0..offset.len() {
+        let sines = terms[i].iter().map(|s| (s.amplitude, std::f64::consts::TAU * s.frequency, s.phase));
+        (q[i], qd[i], qdd[i]) = sum_of_sines(offset[i], sines, t);
+    }
+}
+
+/// [`sines_one`] compiled with AVX2 and FMA, as [`sines_rows_avx2`] is: where the lanes'
+/// products and sums fuse (`.cargo/config.toml`), one time's fuse the same way, and the two
+/// give the same bits.
+///
+/// # Safety
+/// The CPU must run AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn sines_one_avx2(offset: &[f64], terms: &[Vec<Sine>], t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+    sines_one(offset, terms, t, q, qd, qdd)
 }
 
 /// [`Reference::eval_rows`] of sums of sines at `T::LANES` times at once (the last group
