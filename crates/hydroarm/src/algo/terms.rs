@@ -261,15 +261,18 @@ fn terms_parts<T: Real>(model: &Model, data: &mut Data<T>, qd: &[T], qdd: &[T], 
     for i in (0..n).rev() {
         // τ^k_i = S_iᵀ f^k_i ;  f^k_λ(i) += X_iᵀ f^k_i, for each part k
         let joint = &model.joints[i];
-        let parts = data.parts[i];
+        // (the parent's slot before the body's: `p < i`; borrowed, not copied — seven lane
+        // vectors of six are a kilobyte and more)
+        let (before, from) = data.parts.split_at_mut(i);
+        let parts = &from[0];
         for (k, f) in parts.iter().enumerate() {
             out[k * nv + off + i] = joint.project_t(f);
         }
         match model.parents[i] {
             Some(p) => {
-                for (k, f) in parts.iter().enumerate() {
-                    let fp = joint.to_parent_t(&data.xf[i], f);
-                    data.parts[p][k] += fp;
+                let x = &data.xf[i];
+                for (f, fp) in parts.iter().zip(before[p].iter_mut()) {
+                    *fp += joint.to_parent_t(x, f);
                 }
             }
             None if off > 0 => {

@@ -161,6 +161,7 @@ impl Allocation {
     }
 
     /// The wrench `[force; moment]` of thrusts `f`.
+    #[inline(always)]
     pub fn wrench(&self, f: &[f64]) -> [f64; 6] {
         let mut w = [0.0; 6];
         for (k, fk) in f.iter().enumerate() {
@@ -176,6 +177,7 @@ impl Allocation {
     /// capacity); those beyond a limit are fixed there and the rest solved for
     /// what remains, until none is beyond (at most `m` rounds). Directions the thrusters
     /// cannot push are left out (the pseudo-inverse).
+    #[inline(always)]
     pub fn allocate(&self, tau: &[f64; 6], out: &mut [f64]) {
         let m = self.weight.len();
         // every thruster free, the kept solution: done unless a thrust is beyond a limit (the
@@ -236,6 +238,7 @@ struct Chart {
 }
 
 /// `a ⊗ b` for quaternions `x y z w`.
+#[inline(always)]
 fn quat_mul(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
     let (ax, ay, az, aw) = (a[0], a[1], a[2], a[3]);
     let (bx, by, bz, bw) = (b[0], b[1], b[2], b[3]);
@@ -248,6 +251,7 @@ fn quat_mul(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
 }
 
 /// The quaternion of the rotation vector `θ`.
+#[inline(always)]
 fn quat_exp(th: &Vec3) -> [f64; 4] {
     let a2 = th.norm_squared();
     // within a tick the chart's θ is small (|ω| dt): the series, exact to rounding below
@@ -264,6 +268,7 @@ fn quat_exp(th: &Vec3) -> [f64; 4] {
 
 /// `Exp(θ)`, the rotation matrix of the rotation vector `θ` (Rodrigues):
 /// `I + a [θ]× + b [θ]×²`, `a = sin|θ| / |θ|`, `b = (1 - cos|θ|) / |θ|²`.
+#[inline(always)]
 fn rot_exp(th: &Vec3) -> M3<f64> {
     let t2 = th.norm_squared();
     // the series below 1e-2 rad, as in `quat_exp` (the first term left out is t⁸/9!)
@@ -292,6 +297,7 @@ impl Chart {
 
     /// The vehicle's pose at chart coordinates `ξ = y[0..6]` as a pose, `(R_c Exp(θ), p_c + δp)`:
     /// what the dynamics take, without the quaternion's round trip.
+    #[inline(always)]
     fn base(&self, y: &[f64]) -> Pose {
         // (at the centre, each tick's first stage, the rotation is the centre's)
         let r = if y[3..6].iter().all(|&x| x == 0.0) { self.rot } else { self.rot.matmul(&rot_exp(&Vec3::new(y[3], y[4], y[5]))) };
@@ -299,6 +305,7 @@ impl Chart {
     }
 
     /// The vehicle's pose `[p; quaternion]` at chart coordinates `ξ = y[0..6]`.
+    #[inline(always)]
     fn pose(&self, y: &[f64]) -> [f64; 7] {
         if y[..6].iter().all(|&x| x == 0.0) {
             // at the centre (each tick's state, once recentred)
@@ -312,12 +319,14 @@ impl Chart {
     }
 
     /// The configuration `q` at chart coordinates `ξ = y[0..6]` and joints `y[6..6+n]`.
+    #[inline(always)]
     fn point(&self, y: &[f64], n: usize, q: &mut [f64]) {
         q[..7].copy_from_slice(&self.pose(y));
         q[7..7 + n].copy_from_slice(&y[6..6 + n]);
     }
 
     /// Move the centre to the point `y` stands for, and `y`'s chart coordinates to zero.
+    #[inline(always)]
     fn recentre(&mut self, y: &mut [f64]) {
         let x = self.pose(y);
         *self = Chart::at(Vec3::new(x[0], x[1], x[2]), [x[3], x[4], x[5], x[6]]);
@@ -327,6 +336,7 @@ impl Chart {
 
 /// The coefficient `c(θ)` of `J_r(θ)⁻¹ = I + [θ]×/2 + c [θ]×²`, the inverse of SO(3)'s right
 /// Jacobian, from `t2 = |θ|²`.
+#[inline(always)]
 fn jr_inv_c(t2: f64) -> f64 {
     // 1/θ² - (1 + cos θ)/(2θ sin θ) = 1/12 + θ²/720 + θ⁴/30240 + θ⁶/1209600 + …
     if t2 < 1e-2 {
@@ -338,6 +348,7 @@ fn jr_inv_c(t2: f64) -> f64 {
 }
 
 /// `J_r(θ)⁻¹ ω = ω + θ × ω / 2 + c θ × (θ × ω)`.
+#[inline(always)]
 fn jr_inv_mul(th: &V3<f64>, w: &V3<f64>) -> V3<f64> {
     let tw = th.cross(w);
     let c = jr_inv_c(th.dot(th));
@@ -372,6 +383,7 @@ impl Plant<'_> {
     }
 
     /// Take new commands: `held = B f` (the wrench itself without thrusters).
+    #[inline(always)]
     fn hold(&mut self) {
         self.held = if self.thrusters.is_empty() { std::array::from_fn(|r| self.cmd[r]) } else { self.alloc.wrench(&self.cmd) };
     }
@@ -388,6 +400,7 @@ impl Plant<'_> {
 }
 
 impl Rhs for Plant<'_> {
+    #[inline(always)]
     fn eval(&mut self, y: &[f64], dy: &mut [f64]) {
         let n = self.n();
         let base = self.chart.base(y);
@@ -465,6 +478,7 @@ struct VehicleController<'a> {
 impl VehicleController<'_> {
     /// The pose error at `q` (`[position; attitude]`, vehicle frame), `r` the rotation of
     /// `q`'s quaternion.
+    #[inline(always)]
     fn error(&self, q: &[f64], r: &M3<f64>) -> [f64; 6] {
         let ep = r.tr_mul(&V3([q[0] - self.p_ref[0], q[1] - self.p_ref[1], q[2] - self.p_ref[2]])).0;
         let inv = [-self.quat_ref[0], -self.quat_ref[1], -self.quat_ref[2], self.quat_ref[3]];
@@ -476,6 +490,7 @@ impl VehicleController<'_> {
     /// The demanded wrench at `(q, v)` with the arm's reference `(q_r, q̇_r, q̈_r)`; `r` the
     /// rotation of `q`'s quaternion.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn command(&mut self, model: &Model, q: &[f64], r: &M3<f64>, v: &[f64], reference: (&[f64], &[f64], &[f64]), period: f64, out: &mut [f64; 6]) {
         let e = self.error(q, r);
         for (i, ek) in self.integral.iter_mut().zip(&e) {
@@ -505,6 +520,36 @@ impl VehicleController<'_> {
 /// Run `sim` on the floating `model` with its vehicle free (station keeping). The caller has
 /// checked `sim` against the model.
 pub(crate) fn simulate_vehicle(
+    model: &Model,
+    sim: &Simulation,
+    control: &VehicleControl,
+    progress: Option<&mut dyn FnMut(f64) -> bool>,
+) -> Result<(Trajectory, VehicleTrajectory)> {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::dispatch::has_avx2_fma() {
+        // SAFETY: the CPU runs AVX2 and FMA.
+        return unsafe { simulate_vehicle_avx2(model, sim, control, progress) };
+    }
+    simulate_vehicle_t(model, sim, control, progress)
+}
+
+/// [`simulate_vehicle`] compiled with AVX2 and FMA: the loop's own arithmetic (the chart, the
+/// controllers, the allocation, the integrator's sums, the recording) in VEX instructions
+/// with fused products and sums, as the kernels it calls are.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn simulate_vehicle_avx2(
+    model: &Model,
+    sim: &Simulation,
+    control: &VehicleControl,
+    progress: Option<&mut dyn FnMut(f64) -> bool>,
+) -> Result<(Trajectory, VehicleTrajectory)> {
+    simulate_vehicle_t(model, sim, control, progress)
+}
+
+/// The body of [`simulate_vehicle`].
+#[inline(always)]
+fn simulate_vehicle_t(
     model: &Model,
     sim: &Simulation,
     control: &VehicleControl,
@@ -677,6 +722,7 @@ fn check_finite(t: f64, y: &[f64]) -> Result<()> {
 
 /// Append one sample of the coupled run.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn record(
     plant: &mut Plant<'_>,
     sim: &Simulation,
