@@ -478,7 +478,27 @@ fn held_vehicle(model: &Model, out: &Trajectory) -> VehicleTrajectory {
 }
 
 /// [`simulate`] on a fixed base.
-fn simulate_fixed(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn FnMut(f64) -> bool>) -> Result<Trajectory> {
+fn simulate_fixed(model: &Model, sim: &Simulation, progress: Option<&mut dyn FnMut(f64) -> bool>) -> Result<Trajectory> {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::dispatch::has_avx2_fma() {
+        // SAFETY: the CPU runs AVX2 and FMA.
+        return unsafe { simulate_fixed_avx2(model, sim, progress) };
+    }
+    simulate_fixed_t(model, sim, progress)
+}
+
+/// [`simulate_fixed`] compiled with AVX2 and FMA: the loop's own arithmetic (the controller,
+/// the integrator's sums, the recording) in VEX instructions with fused products and sums, as
+/// the kernels it calls are.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn simulate_fixed_avx2(model: &Model, sim: &Simulation, progress: Option<&mut dyn FnMut(f64) -> bool>) -> Result<Trajectory> {
+    simulate_fixed_t(model, sim, progress)
+}
+
+/// The body of [`simulate_fixed`].
+#[inline(always)]
+fn simulate_fixed_t(model: &Model, sim: &Simulation, mut progress: Option<&mut dyn FnMut(f64) -> bool>) -> Result<Trajectory> {
     let n = model.dof();
     let samples = sim.samples();
     let ticks = sim.ticks();
@@ -707,6 +727,7 @@ pub(crate) fn push_few(v: &mut Vec<f64>, x: &[f64]) {
 /// when recorded) its breakdown; `dy` gets `f(y)`, the plant's derivative under the held
 /// command.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn record(
     model: &Model,
     sim: &Simulation,
