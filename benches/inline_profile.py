@@ -17,7 +17,10 @@ charges it to that frame's line and the call made there::
 
 (``--calls``: the function's call count, from ``callgrind_annotate --inclusive=yes`` or the
 run; the counts are then per call.) ``--line aba.rs:80`` instead lists the whole chains
-under one line of ``--within``. Valgrind 3.19 stops at a VEX encoding LLVM emits in some
+under one line of ``--within``. ``--mix`` counts the function's executed instructions by
+kind instead (FMA, multiply, add, shuffle, load/store, integer; by ``objdump``), with
+``--kind shuffle`` charging one kind to the lines: how session 17 saw that ``aba_avx2``
+executed no FMA at all. Valgrind 3.19 stops at a VEX encoding LLVM emits in some
 builds (``vmovq`` register to register, SIGILL): ``benches/valgrind_vmovq.py`` writes a copy
 of the binary it can run, for the counts.
 """
@@ -70,6 +73,44 @@ def chains(binary: str, addresses) -> dict:
     return frames
 
 
+def kind(op: str, args: str) -> str:
+    """An x86 instruction's kind, by its mnemonic (and, for moves, whether it touches memory)."""
+    if re.match(r"vfn?m(add|sub)", op):
+        k = "fma"
+    elif re.match(r"v?mul[sp]d", op):
+        k = "mul"
+    elif re.match(r"v?(add|sub)[sp]d", op):
+        k = "add"
+    elif re.match(r"v?(div|sqrt)[sp]d", op):
+        k = "div/sqrt"
+    elif re.match(r"v?(perm|shuf|unpck|blend|insert|extract|movddup|broadcast|movhl|movlh)", op):
+        k = "shuffle"
+    elif re.match(r"v?mov", op) and op not in ("mov", "movq", "movl") and "(" in args:
+        k = "fp load/store"
+    elif re.match(r"v?mov(ap|up|sd|q)", op):
+        k = "fp move"
+    elif op.startswith("v"):
+        k = "other vector"
+    else:
+        k = "integer/branch"
+    return k + (" (zmm)" if "zmm" in args else " (ymm)" if "ymm" in args else "")
+
+
+def mnemonics(binary: str, addresses) -> dict:
+    """Each address's ``(mnemonic, operands)``, from ``objdump -d`` over their range."""
+    lo, hi = min(addresses), max(addresses) + 16
+    out = subprocess.run(
+        ["objdump", "-d", "--no-show-raw-insn", f"--start-address={hex(lo)}", f"--stop-address={hex(hi)}", binary],
+        capture_output=True, text=True, check=True,
+    ).stdout
+    found = {}
+    for line in out.splitlines():
+        m = re.match(r"\s*([0-9a-f]+):\s+(\S+)\s*(.*)", line)
+        if m:
+            found[int(m.group(1), 16)] = (m.group(2), m.group(3))
+    return found
+
+
 def short(name: str) -> str:
     """A function's own name: generic arguments and paths dropped (``<A as B>::eval``: ``eval``)."""
     while True:
@@ -88,10 +129,27 @@ def main() -> None:
     ap.add_argument("--calls", type=int, default=1, help="divide by this (the function's call count)")
     ap.add_argument("--line", help="list the chains under this line of --within instead (aba.rs:80)")
     ap.add_argument("--top", type=int, default=30)
+    ap.add_argument("--mix", action="store_true", help="count the instructions by kind instead")
+    ap.add_argument("--kind", help="charge only the instructions of this kind (fma, mul, add, shuffle, ...)")
     args = ap.parse_args()
     counts = costs(args.profile, args.function)
     if not counts:
         raise SystemExit(f"inline_profile: no instructions of a function ending in {args.function!r} in {args.profile}")
+    if args.mix or args.kind:
+        ops = mnemonics(args.binary, counts)
+        kinds = {a: kind(*ops.get(a, ("?", ""))) for a in counts}
+        if args.mix:
+            by_kind: collections.Counter = collections.Counter()
+            for a, c in counts.items():
+                by_kind[kinds[a]] += c
+            total = sum(by_kind.values())
+            print(f"{total / args.calls:.0f} instructions per call of {args.function}")
+            for k, c in by_kind.most_common():
+                print(f"{c / args.calls:8.0f} {100 * c / total:5.1f}%  {k}")
+            return
+        counts = collections.Counter({a: c for a, c in counts.items() if kinds[a].split(" (")[0] == args.kind})
+        if not counts:
+            raise SystemExit(f"inline_profile: no {args.kind!r} instructions in {args.function!r}")
     frames = chains(args.binary, sorted(counts))
     charged: collections.Counter = collections.Counter()
     for address, c in counts.items():
