@@ -2,7 +2,10 @@
 //! kernels use.
 //!
 //! Every kernel compiled with target features (`avx2,fma`, `avx512f`) is called only after
-//! one of these checks.
+//! one of these checks. Inside those kernels LLVM fuses a product and a sum into one FMA
+//! (`-fp-contract=fast`, `.cargo/config.toml`); code compiled for the baseline target,
+//! which may run without FMA, keeps its two roundings. So results on a CPU with FMA and on
+//! one without agree to rounding, not to the bit.
 
 use std::sync::OnceLock;
 
