@@ -610,6 +610,7 @@ fn dh_steps_equal_the_general_placement() {
 /// random states of `arm`.
 pub(crate) fn check_breakdown_rows(arm: &Model, rng: &mut Lcg, rows: usize, q: impl Fn(&mut Lcg) -> Vec<f64>) {
     use crate::algo::terms::{torque_terms_rows, TermsWork};
+    use crate::spatial::S6;
     let nv = arm.nv();
     let states: Vec<[Vec<f64>; 3]> = (0..rows).map(|_| [q(rng), rng.vec(nv, 1.5), rng.vec(nv, 3.0)]).collect();
     let flat = |j: usize| states.iter().flat_map(|s| s[j].clone()).collect::<Vec<f64>>();
@@ -632,16 +633,36 @@ pub(crate) fn check_breakdown_rows(arm: &Model, rng: &mut Lcg, rows: usize, q: i
         .into_iter()
         .map(|c| (c, false))
         .chain(given.into_iter().filter(|_| plant_drag.is_some()).map(|c| (c, true)));
+    let mut data = Data::new(arm);
+    let want: Vec<_> = states.iter().map(|[q, qd, qdd]| torque_terms(arm, &mut data, q, qd, qdd).unwrap()).collect();
     for ((lanes, mut work), with_drag) in cases {
         let mut out = vec![f64::NAN; rows * 7 * nv];
         let drag = if with_drag { plant_drag.as_deref() } else { None };
         torque_terms_rows(arm, &mut work, &q, &qd, &qdd, drag, &mut out);
-        let mut data = Data::new(arm);
-        for (r, [q, qd, qdd]) in states.iter().enumerate() {
-            let want = torque_terms(arm, &mut data, q, qd, qdd).unwrap();
+        for (r, want) in want.iter().enumerate() {
             for (k, part) in want.parts.iter().enumerate() {
                 let got = &out[(r * 7 + k) * nv..(r * 7 + k + 1) * nv];
                 assert!(close(got, part, 1e-12), "{lanes} lanes, row {r}, part {k}: {got:?} vs {part:?}");
+            }
+        }
+        // a run's breakdown (sample by sample, in lane order, flushed at each full block and
+        // at the end), the same states taken `repeat` times to cross a block's end
+        let repeat = 40usize.div_ceil(rows);
+        let mut run = crate::sim::Breakdown::with_work(arm, work);
+        let mut terms = vec![Vec::new(); 9];
+        for _ in 0..repeat {
+            for (r, [q, qd, qdd]) in states.iter().enumerate() {
+                let d: Option<Vec<S6>> =
+                    drag.map(|d| d[r * 6 * n..(r + 1) * 6 * n].chunks(6).map(|c| S6::from_array(c.try_into().unwrap())).collect());
+                run.push(arm, q, qd, qdd, d.as_deref(), &mut terms);
+            }
+        }
+        run.flush(arm, &mut terms);
+        for (k, series) in terms[..7].iter().enumerate() {
+            assert_eq!(series.len(), repeat * rows * n, "{lanes} lanes, part {k}");
+            for (s, got) in series.chunks(n).enumerate() {
+                let part = &want[s % rows].parts[k][nv - n..];
+                assert!(close(got, part, 1e-12), "{lanes} lanes, the run's sample {s}, part {k}: {got:?} vs {part:?}");
             }
         }
     }

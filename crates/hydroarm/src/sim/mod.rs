@@ -637,6 +637,11 @@ const BREAKDOWN_ROWS: usize = 32;
 
 impl Breakdown {
     pub(crate) fn new(model: &Model) -> Breakdown {
+        Breakdown::with_work(model, TermsWork::new(model))
+    }
+
+    /// At the lanes of `work` (the tests take two on any CPU).
+    pub(crate) fn with_work(model: &Model, work: TermsWork) -> Breakdown {
         let (nq, nv) = (model.nq(), model.nv());
         Breakdown {
             q: vec![0.0; BREAKDOWN_ROWS * nq],
@@ -646,7 +651,7 @@ impl Breakdown {
             drag: vec![0.0; BREAKDOWN_ROWS * 6 * model.dof()],
             given: true,
             parts: vec![0.0; BREAKDOWN_ROWS * TERM_NAMES.len() * nv],
-            work: TermsWork::new(model),
+            work,
         }
     }
 
