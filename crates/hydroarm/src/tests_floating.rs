@@ -15,7 +15,7 @@ use crate::{base_wrench, forward_dynamics, forward_kinematics, inverse_dynamics,
 impl Lcg {
     /// A random configuration of a floating model: a random position and unit quaternion,
     /// then the joints.
-    fn q(&mut self, model: &Model) -> Vec<f64> {
+    pub(crate) fn q(&mut self, model: &Model) -> Vec<f64> {
         let mut q = self.vec3(2.0).as_slice().to_vec();
         let quat = DVector::from_vec(self.vec(4, 1.0)).normalize();
         q.extend(quat.iter());

@@ -10,6 +10,7 @@ use super::{check_len, Data};
 use crate::error::Result;
 use crate::joint::{placement_at, placements_t};
 use crate::model::Model;
+use crate::simd::dispatch::one_state_tiers;
 use crate::simd::Real;
 use crate::spatial::{Pose, Sym3, Sym6, Vec6, S6, V3};
 
@@ -215,29 +216,31 @@ pub(crate) fn aba_floating_at(model: &Model, data: &mut Data, base: Pose, q: &[f
 #[inline(always)]
 fn aba_split(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], tau: &[f64], fext: Option<&[Vec6]>, armature: Option<&[f64]>) {
     #[cfg(target_arch = "x86_64")]
-    if crate::simd::dispatch::has_avx2_fma() {
-        // SAFETY: the CPU runs AVX2 and FMA.
-        return unsafe { aba_avx2(model, data, q, qd, tau, fext, armature) };
+    {
+        use crate::simd::dispatch::OneState;
+        match OneState::chosen() {
+            // SAFETY: the CPU runs the tier (`OneState::chosen` asked).
+            OneState::Avx512 => return unsafe { aba_avx512(model, data, q, qd, tau, fext, armature) },
+            OneState::Avx2 => return unsafe { aba_avx2(model, data, q, qd, tau, fext, armature) },
+            OneState::Base => {}
+        }
     }
+    aba_one(model, data, q, qd, tau, fext, armature);
+}
+
+/// [`aba_t`] for one state.
+#[inline(always)]
+fn aba_one(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], tau: &[f64], fext: Option<&[Vec6]>, armature: Option<&[f64]>) {
     let fext = |i: usize| fext.map(|fe| S6::from(&fe[i]));
     aba_t(model, data, q, qd, tau, fext, armature);
 }
 
-/// [`aba_t`] for one state compiled with AVX2 (the same arithmetic, in VEX instructions:
-/// about 15% fewer of them).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn aba_avx2(
-    model: &Model,
-    data: &mut Data,
-    q: &[f64],
-    qd: &[f64],
-    tau: &[f64],
-    fext: Option<&[Vec6]>,
-    armature: Option<&[f64]>,
-) {
-    let fext = |i: usize| fext.map(|fe| S6::from(&fe[i]));
-    aba_t(model, data, q, qd, tau, fext, armature);
+one_state_tiers! {
+    /// [`aba_t`] for one state compiled with AVX2 (the same arithmetic, in VEX instructions:
+    /// about 15% fewer of them).
+    fn aba_avx2 | aba_avx512(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], tau: &[f64], fext: Option<&[Vec6]>, armature: Option<&[f64]>) {
+        aba_one(model, data, q, qd, tau, fext, armature)
+    }
 }
 
 /// Forward dynamics: the joint accelerations `q̈ = D'(q)⁻¹ (τ - H - G - T + Jᵀ f_ext)`, by
@@ -263,6 +266,51 @@ mod tests {
     use super::*;
     use crate::spatial::Mat6;
     use crate::tests::Lcg;
+
+    #[test]
+    fn each_one_state_tier_agrees_with_the_baseline() {
+        // each tier the CPU runs against the baseline build (no FMA): equal to rounding (the
+        // tiers contract products and sums into FMAs where LLVM finds them, and the two
+        // encodings do not find the same ones)
+        use crate::algo::rnea::{rnea_avx2, rnea_avx512, rnea_one};
+        use crate::algo::forces::Terms;
+        use crate::simd::dispatch::OneState;
+        let mut rng = Lcg(18);
+        for name in ["bluerov2_alpha5", "rexrov_oberon7", "alpha5", "lin2010"] {
+            let m = crate::io::load_builtin(name).unwrap();
+            let mut data = Data::new(&m);
+            let armature: Vec<f64> = (0..m.dof()).map(|i| 0.01 * (i + 1) as f64).collect();
+            for _ in 0..20 {
+                let (q, qd, x) = (rng.q(&m), rng.vec(m.nv(), 1.5), rng.vec(m.nv(), 20.0));
+                let mut fd = |tier: OneState| {
+                    let (qj, qdj, _) = split_base(&m, &mut data, &q, Some(&qd), None);
+                    if m.floating() {
+                        data.base_f = from_free_flyer(&x[..6]);
+                    }
+                    match tier {
+                        // SAFETY: the CPU runs the tier (asked below)
+                        OneState::Avx512 => unsafe { aba_avx512(&m, &mut data, qj, qdj, &x, None, Some(&armature)) },
+                        OneState::Avx2 => unsafe { aba_avx2(&m, &mut data, qj, qdj, &x, None, Some(&armature)) },
+                        OneState::Base => aba_one(&m, &mut data, qj, qdj, &x, None, Some(&armature)),
+                    }
+                    let (qj, qdj, qddj) = split_base(&m, &mut data, &q, Some(&qd), Some(&x));
+                    match tier {
+                        // SAFETY: as above
+                        OneState::Avx512 => unsafe { rnea_avx512(&m, &mut data, qj, qdj, qddj, None, Terms::ALL) },
+                        OneState::Avx2 => unsafe { rnea_avx2(&m, &mut data, qj, qdj, qddj, None, Terms::ALL) },
+                        OneState::Base => rnea_one(&m, &mut data, qj, qdj, qddj, None, Terms::ALL),
+                    }
+                    (data.qdd.clone(), data.tau.clone())
+                };
+                let base = fd(OneState::Base);
+                let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-11 * (1.0 + y.abs()));
+                for tier in [OneState::Avx2, OneState::Avx512].into_iter().filter(|t| t.runs()) {
+                    let got = fd(tier);
+                    assert!(close(&got.0, &base.0) && close(&got.1, &base.1), "{name} {tier:?}: {got:?} vs {base:?}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn the_block_solve_is_the_dense_one() {

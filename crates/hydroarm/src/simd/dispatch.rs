@@ -109,6 +109,89 @@ impl Width {
 }
 
 
+/// The instructions the one-state recursions (the ABA and RNEA of one state, the
+/// simulations' plant) are compiled for, chosen once per process.
+///
+/// [`Avx512`](OneState::Avx512) is the same scalar and 256-bit arithmetic as
+/// [`Avx2`](OneState::Avx2), encoded with AVX-512F and VL: 32 vector registers instead of 16,
+/// so that the recursion's state stays in registers instead of spilling to the stack (the
+/// one-state Alpha 5 ABA spilled about 400 vector registers a call). On AMD Zen 4 it takes
+/// the `bluerov2_alpha5` FD 6–9% and its RNEA 17% faster; the seed arm's, which spill little,
+/// are unchanged (`docs/benchmarks.md`, session 18). The lane kernels stay at AVX2: at 32
+/// registers LLVM turned their 4-lane code slower (the vehicle run's breakdown, +20%).
+/// The tiers agree to rounding, not to the bit: LLVM contracts products and sums into FMAs
+/// where it finds them, and with the other encoding it finds other ones.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OneState {
+    /// The baseline x86-64 (or other) target: no FMA.
+    Base,
+    /// AVX2 and FMA.
+    Avx2,
+    /// AVX2 and FMA, with AVX-512F and VL.
+    Avx512,
+}
+
+impl OneState {
+    /// The tier in use: the one `HYDROARM_ONE_STATE` names (`base`, `avx2` or `avx512`, to
+    /// compare them on one machine) if this CPU runs it, else the best it runs.
+    pub fn chosen() -> OneState {
+        static CHOSEN: OnceLock<OneState> = OnceLock::new();
+        *CHOSEN.get_or_init(|| {
+            let asked = std::env::var("HYDROARM_ONE_STATE").ok().and_then(|v| match v.trim() {
+                "base" => Some(OneState::Base),
+                "avx2" => Some(OneState::Avx2),
+                "avx512" => Some(OneState::Avx512),
+                _ => None,
+            });
+            asked.filter(|t| t.runs()).unwrap_or_else(OneState::best)
+        })
+    }
+
+    /// The best tier this CPU runs.
+    pub fn best() -> OneState {
+        [OneState::Avx512, OneState::Avx2].into_iter().find(|t| t.runs()).unwrap_or(OneState::Base)
+    }
+
+    /// Whether this CPU runs the tier.
+    pub fn runs(self) -> bool {
+        match self {
+            OneState::Base => true,
+            OneState::Avx2 => has_avx2_fma(),
+            OneState::Avx512 => has_avx512vl(),
+        }
+    }
+}
+
+/// Whether this CPU runs AVX-512F and VL code with AVX2 and FMA ([`OneState::Avx512`]).
+pub fn has_avx512vl() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        static RUNS: OnceLock<bool> = OnceLock::new();
+        *RUNS.get_or_init(|| has_avx512() && std::is_x86_feature_detected!("avx512vl"))
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
+/// A one-state kernel compiled twice, for [`OneState::Avx2`] and [`OneState::Avx512`]: the
+/// same body under each name (`unsafe`: call each only where [`OneState::runs`]).
+macro_rules! one_state_tiers {
+    ($(#[$doc:meta])* fn $avx2:ident | $avx512:ident ($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
+        $(#[$doc])*
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2,fma")]
+        #[allow(clippy::too_many_arguments)]
+        pub(crate) unsafe fn $avx2($($arg: $ty),*) $body
+
+        /// The same, compiled with AVX-512F and VL as well ([`OneState::Avx512`](crate::simd::dispatch::OneState)).
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2,fma,avx512f,avx512vl")]
+        #[allow(clippy::too_many_arguments)]
+        pub(crate) unsafe fn $avx512($($arg: $ty),*) $body
+    };
+}
+pub(crate) use one_state_tiers;
+
 /// Whether this CPU runs 4-lane AVX2 code with FMA (the one-state drag pack needs it).
 pub fn has_avx2_fma() -> bool {
     #[cfg(target_arch = "x86_64")]
