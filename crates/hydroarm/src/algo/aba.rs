@@ -268,6 +268,7 @@ mod tests {
     use crate::tests::Lcg;
 
     #[test]
+    #[cfg(target_arch = "x86_64")]
     fn each_one_state_tier_agrees_with_the_baseline() {
         // each tier the CPU runs against the baseline build (no FMA): equal to rounding (the
         // tiers contract products and sums into FMAs where LLVM finds them, and the two
