@@ -1,4 +1,5 @@
-//! Time one state's forward and inverse dynamics (ABA and RNEA through the public calls) on the
+//! Time one state's forward and inverse dynamics (ABA and RNEA through the public calls; then
+//! the mass matrix and the torque breakdown, whose results are allocated) on the
 //! built-in vehicle and the seed arm, in water: 1,000 random states, best of 15 rounds of 50
 //! passes. The best round is steady to about 1% on a busy machine, where whole simulations
 //! vary by 10% and more, so this is the one to compare two builds of the engine with:
@@ -9,7 +10,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use hydroarm::{forward_dynamics, inverse_dynamics, io, Data};
+use hydroarm::{forward_dynamics, inverse_dynamics, io, mass_matrix, torque_terms, Data};
 
 type State = (Vec<f64>, Vec<f64>, Vec<f64>);
 
@@ -35,7 +36,7 @@ fn main() {
                 (q, (0..m.nv()).map(|_| rnd()).collect(), (0..m.nv()).map(|_| rnd()).collect())
             })
             .collect();
-        let mut best = [f64::INFINITY; 2];
+        let mut best = [f64::INFINITY; 4];
         let per_call = (passes * states.len()) as f64;
         for _ in 0..rounds {
             let mut s = 0.0;
@@ -53,8 +54,24 @@ fn main() {
                 }
             }
             best[1] = best[1].min(t.elapsed().as_secs_f64() / per_call);
+            // (these two allocate their results: a matrix, seven vectors)
+            let t = Instant::now();
+            for _ in 0..passes {
+                for (q, _, _) in &states {
+                    s += mass_matrix(&m, &mut data, q).unwrap()[(0, 0)];
+                }
+            }
+            best[2] = best[2].min(t.elapsed().as_secs_f64() / per_call);
+            let t = Instant::now();
+            for _ in 0..passes {
+                for (q, v, a) in &states {
+                    s += torque_terms(&m, &mut data, q, v, a).unwrap().parts[0][0];
+                }
+            }
+            best[3] = best[3].min(t.elapsed().as_secs_f64() / per_call);
             black_box(s);
         }
         println!("{name:<16} forward_dynamics {:6.0} ns   inverse_dynamics {:6.0} ns", best[0] * 1e9, best[1] * 1e9);
+        println!("{:<16} mass_matrix      {:6.0} ns   torque_terms     {:6.0} ns", "", best[2] * 1e9, best[3] * 1e9);
     }
 }

@@ -270,10 +270,13 @@ mod tests {
     #[test]
     #[cfg(target_arch = "x86_64")]
     fn each_one_state_tier_agrees_with_the_baseline() {
-        // each tier the CPU runs against the baseline build (no FMA): equal to rounding (the
+        // FD, ID, the mass matrix and the breakdown at each tier the CPU runs against the
+        // baseline build (no FMA): equal to rounding (the
         // tiers contract products and sums into FMAs where LLVM finds them, and the two
         // encodings do not find the same ones)
+        use crate::algo::crba::{crba_avx2, crba_avx512, crba_t};
         use crate::algo::rnea::{rnea_avx2, rnea_avx512, rnea_one};
+        use crate::algo::terms::{terms_avx2, terms_avx512, terms_one};
         use crate::algo::forces::Terms;
         use crate::simd::dispatch::OneState;
         let mut rng = Lcg(18);
@@ -301,13 +304,30 @@ mod tests {
                         OneState::Avx2 => unsafe { rnea_avx2(&m, &mut data, qj, qdj, qddj, None, Terms::ALL) },
                         OneState::Base => rnea_one(&m, &mut data, qj, qdj, qddj, None, Terms::ALL),
                     }
-                    (data.qdd.clone(), data.tau.clone())
+                    let (qj, _, _) = split_base(&m, &mut data, &q, None, None);
+                    match tier {
+                        // SAFETY: as above
+                        OneState::Avx512 => unsafe { crba_avx512(&m, &mut data, qj) },
+                        OneState::Avx2 => unsafe { crba_avx2(&m, &mut data, qj) },
+                        OneState::Base => crba_t(&m, &mut data, qj),
+                    }
+                    let mut parts = vec![0.0; 7 * m.nv()];
+                    match tier {
+                        // SAFETY: as above
+                        OneState::Avx512 => unsafe { terms_avx512(&m, &mut data, &q, &qd, &x, &mut parts) },
+                        OneState::Avx2 => unsafe { terms_avx2(&m, &mut data, &q, &qd, &x, &mut parts) },
+                        OneState::Base => terms_one(&m, &mut data, &q, &qd, &x, &mut parts),
+                    }
+                    (data.qdd.clone(), data.tau.clone(), data.m.clone(), parts)
                 };
                 let base = fd(OneState::Base);
                 let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-11 * (1.0 + y.abs()));
                 for tier in [OneState::Avx2, OneState::Avx512].into_iter().filter(|t| t.runs()) {
                     let got = fd(tier);
-                    assert!(close(&got.0, &base.0) && close(&got.1, &base.1), "{name} {tier:?}: {got:?} vs {base:?}");
+                    let each = [(&got.0, &base.0), (&got.1, &base.1), (&got.2, &base.2), (&got.3, &base.3)];
+                    for (k, (a, b)) in each.into_iter().enumerate() {
+                        assert!(close(a, b), "{name} {tier:?}, result {k} (FD, ID, CRBA, breakdown): {a:?} vs {b:?}");
+                    }
                 }
             }
         }

@@ -77,18 +77,23 @@ pub(crate) fn crba_t<T: Real>(model: &Model, data: &mut Data<T>, q: &[T]) {
 pub(crate) fn crba_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
     let (q, _, _) = split_base(model, data, q, None, None);
     #[cfg(target_arch = "x86_64")]
-    if crate::simd::dispatch::has_avx2_fma() {
-        // SAFETY: the CPU runs AVX2 and FMA.
-        return unsafe { crba_avx2(model, data, q) };
+    {
+        use crate::simd::dispatch::OneState;
+        match OneState::chosen() {
+            // SAFETY: the CPU runs the tier (`OneState::chosen` asked).
+            OneState::Avx512 => return unsafe { crba_avx512(model, data, q) },
+            OneState::Avx2 => return unsafe { crba_avx2(model, data, q) },
+            OneState::Base => {}
+        }
     }
     crba_t(model, data, q);
 }
 
-/// [`crba_t`] for one state compiled with AVX2 (the same arithmetic, in VEX instructions).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn crba_avx2(model: &Model, data: &mut Data, q: &[f64]) {
-    crba_t(model, data, q);
+crate::simd::dispatch::one_state_tiers! {
+    /// [`crba_t`] for one state compiled with AVX2 (the same arithmetic, in VEX instructions).
+    fn crba_avx2 | crba_avx512(model: &Model, data: &mut Data, q: &[f64]) {
+        crba_t(model, data, q)
+    }
 }
 
 /// The joint-space mass matrix `D'(q)` (rigid links, payload and added mass), symmetric

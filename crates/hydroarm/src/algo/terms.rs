@@ -31,26 +31,31 @@ pub struct TorqueTerms {
 /// `a = a^q + a^v`) and each part's body forces; one backward pass projects them.
 pub(crate) fn torque_terms_into(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
-    if crate::simd::dispatch::has_avx2_fma() {
-        // SAFETY: the CPU runs AVX2 and FMA.
-        return unsafe { terms_avx2(model, data, q, qd, qdd, out) };
+    {
+        use crate::simd::dispatch::OneState;
+        match OneState::chosen() {
+            // SAFETY: the CPU runs the tier (`OneState::chosen` asked).
+            OneState::Avx512 => return unsafe { terms_avx512(model, data, q, qd, qdd, out) },
+            OneState::Avx2 => return unsafe { terms_avx2(model, data, q, qd, qdd, out) },
+            OneState::Base => {}
+        }
     }
     terms_one(model, data, q, qd, qdd, out);
 }
 
 /// One state's breakdown: the base's state read into `data`, then the recursion.
 #[inline(always)]
-fn terms_one(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+pub(crate) fn terms_one(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
     let (qj, qdj, _) = split_base(model, data, q, Some(qd), None);
     terms_kinematics(model, data, qj, qdj, true);
     terms_parts(model, data, qd, qdd, out);
 }
 
-/// The breakdown compiled with AVX2 (the same arithmetic, in VEX instructions).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn terms_avx2(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
-    terms_one(model, data, q, qd, qdd, out);
+crate::simd::dispatch::one_state_tiers! {
+    /// The breakdown compiled with AVX2 (the same arithmetic, in VEX instructions).
+    fn terms_avx2 | terms_avx512(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+        terms_one(model, data, q, qd, qdd, out)
+    }
 }
 
 /// The breakdown of many states, `(q, q̇, q̈)` row-major (`rows × nq`, `rows × nv`,

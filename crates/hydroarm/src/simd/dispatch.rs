@@ -109,8 +109,8 @@ impl Width {
 }
 
 
-/// The instructions the one-state recursions (the ABA and RNEA of one state, the
-/// simulations' plant) are compiled for, chosen once per process.
+/// The instructions the one-state recursions (the ABA, RNEA, CRBA and torque breakdown of one
+/// state; the simulations' plant) are compiled for, chosen once per process.
 ///
 /// [`Avx512`](OneState::Avx512) is the same scalar and 256-bit arithmetic as
 /// [`Avx2`](OneState::Avx2), encoded with AVX-512F and VL: 32 vector registers instead of 16,
