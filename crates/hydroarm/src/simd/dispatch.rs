@@ -116,9 +116,10 @@ impl Width {
 /// [`Avx2`](OneState::Avx2), encoded with AVX-512F and VL: 32 vector registers instead of 16,
 /// so that the recursion's state stays in registers instead of spilling to the stack (the
 /// one-state Alpha 5 ABA spilled about 400 vector registers a call). On AMD Zen 4 it takes
-/// the `bluerov2_alpha5` FD 6–9% and its RNEA 17% faster; the seed arm's, which spill little,
-/// are unchanged (`docs/benchmarks.md`, session 18). The lane kernels stay at AVX2: at 32
-/// registers LLVM turned their 4-lane code slower (the vehicle run's breakdown, +20%).
+/// the `bluerov2_alpha5` FD 7–10% and its RNEA 16% faster, the seed arm's FD 4% and RNEA
+/// 13% (`docs/benchmarks.md`, session 18). The lane kernels stay at AVX2: with AVX-512 on,
+/// LLVM merges pairs of their 4-lane operations into 512-bit ones, and the vehicle run's
+/// breakdown took 20% longer.
 /// The tiers agree to rounding, not to the bit: LLVM contracts products and sums into FMAs
 /// where it finds them, and with the other encoding it finds other ones.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
