@@ -71,6 +71,8 @@ pub struct Joint {
     axis_is_z: bool,
     /// `post` is a pure translation (modified D-H rows, general placements).
     post_is_translation: bool,
+    /// `post` is the identity (a URDF joint's: its child frame is the joint's).
+    post_is_identity: bool,
     /// The shape of `s`, for the products the recursions take with it.
     subspace: Subspace,
     /// A revolute D-H row as elementary steps, `pre · Rz(q + offset) · post`: the recursions
@@ -241,6 +243,7 @@ impl Joint {
         let s: Vec6 = post.motion_to_child(&sj).into();
         let axis_is_z = axis == Vec3::z();
         let post_is_translation = post.is_translation();
+        let post_is_identity = post == Pose::identity();
         let subspace = if s == Vec6::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0) {
             Subspace::RevoluteZ
         } else if s == Vec6::new(0.0, 0.0, 0.0, 0.0, 0.0, 1.0) {
@@ -248,7 +251,7 @@ impl Joint {
         } else {
             Subspace::General
         };
-        Joint { name: name.into(), kind, pre, axis, offset, post, s, axis_is_z, post_is_translation, subspace, steps: None }
+        Joint { name: name.into(), kind, pre, axis, offset, post, s, axis_is_z, post_is_translation, post_is_identity, subspace, steps: None }
     }
 
     /// Modified D-H row (Craig): `T(i-1,i) = Rx(α) Tx(a) Rz(θ + q) Tz(d)` for a revolute
@@ -468,6 +471,9 @@ impl Joint {
     /// `moved · post`.
     #[inline(always)]
     fn then_post<T: Real>(&self, moved: Pose<T>) -> Pose<T> {
+        if self.post_is_identity {
+            return moved;
+        }
         let post = Pose::<T>::splat(&self.post);
         let p = moved.p + moved.r.mul(&post.p);
         if self.post_is_translation {
