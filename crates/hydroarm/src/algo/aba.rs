@@ -10,7 +10,6 @@ use super::{check_len, Data};
 use crate::error::Result;
 use crate::joint::{placement_at, placements_t};
 use crate::model::Model;
-use crate::simd::dispatch::one_state_tiers;
 use crate::simd::Real;
 use crate::spatial::{Pose, Sym3, Sym6, Vec6, S6, V3};
 
@@ -212,34 +211,12 @@ pub(crate) fn aba_floating_at(model: &Model, data: &mut Data, base: Pose, q: &[f
     aba_split(model, data, q, &qd[6..], tau, None, armature);
 }
 
-/// The recursion, once the base's state is in `data`: `q` and `qd` the joints' entries.
-#[inline(always)]
-fn aba_split(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], tau: &[f64], fext: Option<&[Vec6]>, armature: Option<&[f64]>) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use crate::simd::dispatch::OneState;
-        match OneState::chosen() {
-            // SAFETY: the CPU runs the tier (`OneState::chosen` asked).
-            OneState::Avx512 => return unsafe { aba_avx512(model, data, q, qd, tau, fext, armature) },
-            OneState::Avx2 => return unsafe { aba_avx2(model, data, q, qd, tau, fext, armature) },
-            OneState::Base => {}
-        }
-    }
-    aba_one(model, data, q, qd, tau, fext, armature);
-}
-
-/// [`aba_t`] for one state.
-#[inline(always)]
-fn aba_one(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], tau: &[f64], fext: Option<&[Vec6]>, armature: Option<&[f64]>) {
-    let fext = |i: usize| fext.map(|fe| S6::from(&fe[i]));
-    aba_t(model, data, q, qd, tau, fext, armature);
-}
-
-one_state_tiers! {
-    /// [`aba_t`] for one state compiled with AVX2 (the same arithmetic, in VEX instructions:
-    /// about 15% fewer of them).
-    fn aba_avx2 | aba_avx512(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], tau: &[f64], fext: Option<&[Vec6]>, armature: Option<&[f64]>) {
-        aba_one(model, data, q, qd, tau, fext, armature)
+crate::simd::dispatch::one_state_tiers! {
+    /// The recursion for one state, once the base's state is in `data`: `q` and `qd` the
+    /// joints' entries; [`aba_t`] at the CPU's tier.
+    fn aba_split = aba_plain | aba_avx2 | aba_avx512(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], tau: &[f64], fext: Option<&[Vec6]>, armature: Option<&[f64]>) {
+        let fext = |i: usize| fext.map(|fe| S6::from(&fe[i]));
+        aba_t(model, data, q, qd, tau, fext, armature);
     }
 }
 
@@ -274,9 +251,9 @@ mod tests {
         // baseline build (no FMA): equal to rounding (the
         // tiers contract products and sums into FMAs where LLVM finds them, and the two
         // encodings do not find the same ones)
-        use crate::algo::crba::{crba_avx2, crba_avx512, crba_t};
-        use crate::algo::rnea::{rnea_avx2, rnea_avx512, rnea_one};
-        use crate::algo::terms::{terms_avx2, terms_avx512, terms_one};
+        use crate::algo::crba::{crba_avx2, crba_avx512, crba_plain};
+        use crate::algo::rnea::{rnea_avx2, rnea_avx512, rnea_plain};
+        use crate::algo::terms::{terms_avx2, terms_avx512, terms_plain};
         use crate::algo::forces::Terms;
         use crate::simd::dispatch::OneState;
         let mut rng = Lcg(18);
@@ -286,7 +263,7 @@ mod tests {
             let armature: Vec<f64> = (0..m.dof()).map(|i| 0.01 * (i + 1) as f64).collect();
             for _ in 0..20 {
                 let (q, qd, x) = (rng.q(&m), rng.vec(m.nv(), 1.5), rng.vec(m.nv(), 20.0));
-                let mut fd = |tier: OneState| {
+                let mut each = |tier: OneState| {
                     let (qj, qdj, _) = split_base(&m, &mut data, &q, Some(&qd), None);
                     if m.floating() {
                         data.base_f = from_free_flyer(&x[..6]);
@@ -295,35 +272,35 @@ mod tests {
                         // SAFETY: the CPU runs the tier (asked below)
                         OneState::Avx512 => unsafe { aba_avx512(&m, &mut data, qj, qdj, &x, None, Some(&armature)) },
                         OneState::Avx2 => unsafe { aba_avx2(&m, &mut data, qj, qdj, &x, None, Some(&armature)) },
-                        OneState::Base => aba_one(&m, &mut data, qj, qdj, &x, None, Some(&armature)),
+                        OneState::Base => aba_plain(&m, &mut data, qj, qdj, &x, None, Some(&armature)),
                     }
                     let (qj, qdj, qddj) = split_base(&m, &mut data, &q, Some(&qd), Some(&x));
                     match tier {
                         // SAFETY: as above
                         OneState::Avx512 => unsafe { rnea_avx512(&m, &mut data, qj, qdj, qddj, None, Terms::ALL) },
                         OneState::Avx2 => unsafe { rnea_avx2(&m, &mut data, qj, qdj, qddj, None, Terms::ALL) },
-                        OneState::Base => rnea_one(&m, &mut data, qj, qdj, qddj, None, Terms::ALL),
+                        OneState::Base => rnea_plain(&m, &mut data, qj, qdj, qddj, None, Terms::ALL),
                     }
                     let (qj, _, _) = split_base(&m, &mut data, &q, None, None);
                     match tier {
                         // SAFETY: as above
                         OneState::Avx512 => unsafe { crba_avx512(&m, &mut data, qj) },
                         OneState::Avx2 => unsafe { crba_avx2(&m, &mut data, qj) },
-                        OneState::Base => crba_t(&m, &mut data, qj),
+                        OneState::Base => crba_plain(&m, &mut data, qj),
                     }
                     let mut parts = vec![0.0; 7 * m.nv()];
                     match tier {
                         // SAFETY: as above
                         OneState::Avx512 => unsafe { terms_avx512(&m, &mut data, &q, &qd, &x, &mut parts) },
                         OneState::Avx2 => unsafe { terms_avx2(&m, &mut data, &q, &qd, &x, &mut parts) },
-                        OneState::Base => terms_one(&m, &mut data, &q, &qd, &x, &mut parts),
+                        OneState::Base => terms_plain(&m, &mut data, &q, &qd, &x, &mut parts),
                     }
                     (data.qdd.clone(), data.tau.clone(), data.m.clone(), parts)
                 };
-                let base = fd(OneState::Base);
+                let base = each(OneState::Base);
                 let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-11 * (1.0 + y.abs()));
                 for tier in [OneState::Avx2, OneState::Avx512].into_iter().filter(|t| t.runs()) {
-                    let got = fd(tier);
+                    let got = each(tier);
                     let each = [(&got.0, &base.0), (&got.1, &base.1), (&got.2, &base.2), (&got.3, &base.3)];
                     for (k, (a, b)) in each.into_iter().enumerate() {
                         assert!(close(a, b), "{name} {tier:?}, result {k} (FD, ID, CRBA, breakdown): {a:?} vs {b:?}");

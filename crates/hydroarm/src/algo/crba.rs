@@ -76,23 +76,13 @@ pub(crate) fn crba_t<T: Real>(model: &Model, data: &mut Data<T>, q: &[T]) {
 /// CRBA without size checks, for one state.
 pub(crate) fn crba_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
     let (q, _, _) = split_base(model, data, q, None, None);
-    #[cfg(target_arch = "x86_64")]
-    {
-        use crate::simd::dispatch::OneState;
-        match OneState::chosen() {
-            // SAFETY: the CPU runs the tier (`OneState::chosen` asked).
-            OneState::Avx512 => return unsafe { crba_avx512(model, data, q) },
-            OneState::Avx2 => return unsafe { crba_avx2(model, data, q) },
-            OneState::Base => {}
-        }
-    }
-    crba_t(model, data, q);
+    crba_one(model, data, q);
 }
 
 crate::simd::dispatch::one_state_tiers! {
-    /// [`crba_t`] for one state compiled with AVX2 (the same arithmetic, in VEX instructions).
-    fn crba_avx2 | crba_avx512(model: &Model, data: &mut Data, q: &[f64]) {
-        crba_t(model, data, q)
+    /// [`crba_t`] for one state, at the CPU's tier.
+    fn crba_one = crba_plain | crba_avx2 | crba_avx512(model: &Model, data: &mut Data, q: &[f64]) {
+        crba_t(model, data, q);
     }
 }
 

@@ -7,7 +7,6 @@ use super::{check_len, Data};
 use crate::error::{Error, Result};
 use crate::joint::{placement_at, placements_t};
 use crate::model::Model;
-use crate::simd::dispatch::one_state_tiers;
 use crate::simd::Real;
 use crate::spatial::{mul6_c, Vec6, S6, V3};
 
@@ -172,31 +171,14 @@ pub(crate) fn rnea_unchecked(
 ) {
     // (a floating base's state goes into `data`; the joints' parts come back)
     let (q, qd, qdd) = split_base(model, data, q, Some(qd), Some(qdd));
-    #[cfg(target_arch = "x86_64")]
-    {
-        use crate::simd::dispatch::OneState;
-        match OneState::chosen() {
-            // SAFETY: the CPU runs the tier (`OneState::chosen` asked).
-            OneState::Avx512 => return unsafe { rnea_avx512(model, data, q, qd, qdd, fext, terms) },
-            OneState::Avx2 => return unsafe { rnea_avx2(model, data, q, qd, qdd, fext, terms) },
-            OneState::Base => {}
-        }
-    }
     rnea_one(model, data, q, qd, qdd, fext, terms);
 }
 
-/// [`rnea_t`] for one state.
-#[inline(always)]
-pub(crate) fn rnea_one(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], fext: Option<&[Vec6]>, terms: Terms) {
-    let fext = |i: usize| fext.map(|fe| S6::from(&fe[i]));
-    rnea_t::<f64, false, Model>(model, data, q, qd, qdd, fext, terms);
-}
-
-one_state_tiers! {
-    /// [`rnea_t`] for one state compiled with AVX2 (the same arithmetic, in VEX instructions:
-    /// about 15% fewer of them).
-    fn rnea_avx2 | rnea_avx512(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], fext: Option<&[Vec6]>, terms: Terms) {
-        rnea_one(model, data, q, qd, qdd, fext, terms)
+crate::simd::dispatch::one_state_tiers! {
+    /// [`rnea_t`] for one state, at the CPU's tier.
+    fn rnea_one = rnea_plain | rnea_avx2 | rnea_avx512(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], fext: Option<&[Vec6]>, terms: Terms) {
+        let fext = |i: usize| fext.map(|fe| S6::from(&fe[i]));
+        rnea_t::<f64, false, Model>(model, data, q, qd, qdd, fext, terms);
     }
 }
 

@@ -24,37 +24,17 @@ pub struct TorqueTerms {
     pub parts: [Vec<f64>; 7],
 }
 
-/// Split `τ(q, q̇, q̈)` into the parts of [`TERM_NAMES`], written into `out` (`7 × n`, part
-/// by part), without size checks. One forward pass computes the body velocities, gravity and
-/// current in body axes, and the drag of all bodies at once ([`terms_kinematics`]); a second
-/// the accelerations due to `q̈` alone (`a^q`) and to the velocities alone (`a^v`, with
-/// `a = a^q + a^v`) and each part's body forces; one backward pass projects them.
-pub(crate) fn torque_terms_into(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use crate::simd::dispatch::OneState;
-        match OneState::chosen() {
-            // SAFETY: the CPU runs the tier (`OneState::chosen` asked).
-            OneState::Avx512 => return unsafe { terms_avx512(model, data, q, qd, qdd, out) },
-            OneState::Avx2 => return unsafe { terms_avx2(model, data, q, qd, qdd, out) },
-            OneState::Base => {}
-        }
-    }
-    terms_one(model, data, q, qd, qdd, out);
-}
-
-/// One state's breakdown: the base's state read into `data`, then the recursion.
-#[inline(always)]
-pub(crate) fn terms_one(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
-    let (qj, qdj, _) = split_base(model, data, q, Some(qd), None);
-    terms_kinematics(model, data, qj, qdj, true);
-    terms_parts(model, data, qd, qdd, out);
-}
-
 crate::simd::dispatch::one_state_tiers! {
-    /// The breakdown compiled with AVX2 (the same arithmetic, in VEX instructions).
-    fn terms_avx2 | terms_avx512(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
-        terms_one(model, data, q, qd, qdd, out)
+    /// Split `τ(q, q̇, q̈)` into the parts of [`TERM_NAMES`], written into `out` (`7 × n`,
+    /// part by part), without size checks, at the CPU's tier. One forward pass computes the
+    /// body velocities, gravity and current in body axes, and the drag of all bodies at once
+    /// ([`terms_kinematics`]); a second the accelerations due to `q̈` alone (`a^q`) and to
+    /// the velocities alone (`a^v`, with `a = a^q + a^v`) and each part's body forces; one
+    /// backward pass projects them.
+    fn torque_terms_into = terms_plain | terms_avx2 | terms_avx512(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+        let (qj, qdj, _) = split_base(model, data, q, Some(qd), None);
+        terms_kinematics(model, data, qj, qdj, true);
+        terms_parts(model, data, qd, qdd, out);
     }
 }
 

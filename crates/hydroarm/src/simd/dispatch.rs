@@ -174,21 +174,45 @@ pub fn has_avx512vl() -> bool {
     false
 }
 
-/// A one-state kernel compiled twice, for [`OneState::Avx2`] and [`OneState::Avx512`]: the
-/// same body under each name (`unsafe`: call each only where [`OneState::runs`]).
+/// A one-state kernel at each tier, from one body: `$one` runs it at [`OneState::chosen`],
+/// `$plain` is the body for the baseline target, `$avx2` and `$avx512` its compiled copies
+/// (`unsafe`: call each only where [`OneState::runs`]; the tests call them side by side).
 macro_rules! one_state_tiers {
-    ($(#[$doc:meta])* fn $avx2:ident | $avx512:ident ($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
+    ($(#[$doc:meta])* fn $one:ident = $plain:ident | $avx2:ident | $avx512:ident ($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
         $(#[$doc])*
+        #[inline(always)]
+        #[allow(clippy::too_many_arguments)]
+        pub(crate) fn $one($($arg: $ty),*) {
+            #[cfg(target_arch = "x86_64")]
+            match $crate::simd::dispatch::OneState::chosen() {
+                // SAFETY: the CPU runs the tier (`OneState::chosen` asked).
+                $crate::simd::dispatch::OneState::Avx512 => return unsafe { $avx512($($arg),*) },
+                $crate::simd::dispatch::OneState::Avx2 => return unsafe { $avx2($($arg),*) },
+                $crate::simd::dispatch::OneState::Base => {}
+            }
+            $plain($($arg),*)
+        }
+
+        /// The body of the kernel of that name, for any target.
+        #[inline(always)]
+        #[allow(clippy::too_many_arguments)]
+        pub(crate) fn $plain($($arg: $ty),*) $body
+
+        /// The same compiled with AVX2 and FMA ([`OneState::Avx2`](crate::simd::dispatch::OneState)).
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2,fma")]
         #[allow(clippy::too_many_arguments)]
-        pub(crate) unsafe fn $avx2($($arg: $ty),*) $body
+        pub(crate) unsafe fn $avx2($($arg: $ty),*) {
+            $plain($($arg),*)
+        }
 
-        /// The same, compiled with AVX-512F and VL as well ([`OneState::Avx512`](crate::simd::dispatch::OneState)).
+        /// The same compiled with AVX-512F and VL as well ([`OneState::Avx512`](crate::simd::dispatch::OneState)).
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2,fma,avx512f,avx512vl")]
         #[allow(clippy::too_many_arguments)]
-        pub(crate) unsafe fn $avx512($($arg: $ty),*) $body
+        pub(crate) unsafe fn $avx512($($arg: $ty),*) {
+            $plain($($arg),*)
+        }
     };
 }
 pub(crate) use one_state_tiers;
