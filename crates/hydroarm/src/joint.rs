@@ -211,8 +211,47 @@ fn rot_z_tr<T: Real>(c: T, s: T, x: &V3<T>) -> V3<T> {
 pub(crate) enum Xf<T> {
     /// `Rz(q + offset)` between the joint's steps, as `(cos, sin)`.
     Rz(T, T),
-    /// Any other joint.
-    Pose(Pose<T>),
+    /// Any other joint: its pose, and the cosine and sine of a turning joint's angle
+    /// `q + offset` (`(1, 0)` for any other), which [`InertiaPoly`] takes.
+    Pose(Pose<T>, T, T),
+}
+
+impl<T: Real> Xf<T> {
+    /// The cosine and sine of a turning joint's angle `q + offset`.
+    #[inline(always)]
+    pub(crate) fn cos_sin(&self) -> (T, T) {
+        match *self {
+            Xf::Rz(c, s) | Xf::Pose(_, c, s) => (c, s),
+        }
+    }
+}
+
+/// `X(x)ᵀ I X(x)` of a constant symmetric `I` through a turning joint, as the trigonometric
+/// polynomial it is in the joint's angle `x = q + offset`: `X`'s entries are affine in
+/// `(cos x, sin x)`, each entry of the product a quadratic form in them, and so
+///
+/// ```text
+/// Xᵀ I X = K₀ + K_c cos x + K_s sin x + K_2c cos 2x + K_2s sin 2x
+/// ```
+///
+/// with constant `K` ([`Joint::inertia_poly`]; [`Sym6::to_flat`]'s order). Four fused
+/// products an entry, none waiting on another, where the transform takes a chain of them.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct InertiaPoly(pub(crate) [[f64; 21]; 5]);
+
+impl InertiaPoly {
+    /// The polynomial's basis at the angle of cosine `c` and sine `s`: `(c, s, cos 2x, sin 2x)`.
+    #[inline(always)]
+    pub(crate) fn basis<T: Real>(c: T, s: T) -> [T; 4] {
+        [c, s, fma(c, c, -(s * s)), (c + c) * s]
+    }
+    /// Entry `j` (flat) at the angle of [`basis`](Self::basis) `b`.
+    #[inline(always)]
+    pub(crate) fn entry<T: Real>(&self, j: usize, b: &[T; 4]) -> T {
+        let [k0, kc, ks, k2c, k2s] = &self.0;
+        let k = |x: &[f64; 21]| T::splat(x[j]);
+        fma(b[3], k(k2s), fma(b[2], k(k2c), fma(b[1], k(ks), fma(b[0], k(kc), k(k0)))))
+    }
 }
 
 /// Special forms of a joint's motion subspace: most joints turn about, or slide along, the
@@ -370,7 +409,7 @@ impl Joint {
         if self.steps.is_some() {
             Xf::Rz(c, s)
         } else {
-            Xf::Pose(self.placement_trig_t(q, s, c))
+            Xf::Pose(self.placement_trig_t(q, s, c), c, s)
         }
     }
 
@@ -379,7 +418,7 @@ impl Joint {
     pub(crate) fn pose_t<T: Real>(&self, x: &Xf<T>) -> Pose<T> {
         match (x, &self.steps) {
             (Xf::Rz(c, s), Some(_)) => self.revolute_z(*c, *s),
-            (Xf::Pose(p), _) => *p,
+            (Xf::Pose(p, ..), _) => *p,
             (Xf::Rz(..), None) => unreachable!("only joints with steps carry Rz"),
         }
     }
@@ -407,7 +446,7 @@ impl Joint {
                 Steps::Mdh { c, s, .. } => rot_z_tr(*cz, *sz, &rot_x_tr(T::splat(c), T::splat(s), v)),
                 Steps::Dh { c, s, .. } => rot_x_tr(T::splat(c), T::splat(s), &rot_z_tr(*cz, *sz, v)),
             },
-            (Xf::Pose(p), _) => p.r.tr_mul(v),
+            (Xf::Pose(p, ..), _) => p.r.tr_mul(v),
             _ => unreachable!("only joints with steps carry Rz"),
         }
     }
@@ -445,6 +484,35 @@ impl Joint {
             },
             _ => i.to_parent(&self.pose_t(x)),
         }
+    }
+
+    /// `X(x)ᵀ I X(x)` of a constant symmetric `I` as the polynomial [`InertiaPoly`] in the
+    /// angle `x = q + offset` of a turning joint (`None` for any other): its five
+    /// coefficients read off the transform at five angles,
+    ///
+    /// ```text
+    /// f(0) = K₀ + K_c + K_2c      f(π) = K₀ - K_c + K_2c      f(π/4) = K₀ + (K_c + K_s)/√2 + K_2s
+    /// f(π/2) = K₀ + K_s - K_2c    f(3π/2) = K₀ - K_s - K_2c
+    /// ```
+    pub(crate) fn inertia_poly(&self, i: &Sym6<f64>) -> Option<InertiaPoly> {
+        if !self.kind.turns() {
+            return None;
+        }
+        let f = |c: f64, s: f64| self.inertia_to_parent_t(&self.xf_trig_t(0.0, s, c), i).to_flat();
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let (f0, f1, f2, f3, f4) = (f(1.0, 0.0), f(0.0, 1.0), f(-1.0, 0.0), f(0.0, -1.0), f(h, h));
+        let mut k = [[0.0; 21]; 5];
+        for j in 0..21 {
+            let (kc, ks) = (0.5 * (f0[j] - f2[j]), 0.5 * (f1[j] - f3[j]));
+            let (even, odd) = (0.5 * (f0[j] + f2[j]), 0.5 * (f1[j] + f3[j]));
+            let k0 = 0.5 * (even + odd);
+            k[0][j] = k0;
+            k[1][j] = kc;
+            k[2][j] = ks;
+            k[3][j] = 0.5 * (even - odd);
+            k[4][j] = f4[j] - k0 - h * (kc + ks);
+        }
+        Some(InertiaPoly(k))
     }
 
     /// `I S` for a spatial inertia `I` (composite or articulated): a column of `I` for a

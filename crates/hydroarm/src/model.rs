@@ -13,6 +13,7 @@
 //!
 //! The model knows no algorithm: the per-state workspace is [`crate::algo::Data`].
 
+use crate::algo::aba::LeafInertia;
 use crate::error::{Error, Result};
 use crate::hydro::{cylinder_added_mass, Cylinder, DragPack, Fluid, Lumped, LumpedDamping};
 use crate::joint::{Joint, JointKind};
@@ -229,6 +230,8 @@ pub struct Model {
     pub(crate) drag_pack: DragPack,
     /// Whether every body's parent is the one before it (a serial chain).
     pub(crate) chain: bool,
+    /// Each body's [`LeafInertia`] where it has no children and its joint turns (derived).
+    pub(crate) leaves: Vec<Option<LeafInertia>>,
     /// Where the base frame is in the world (the model file's `[base]`; identity by default).
     /// Everything else is in the base frame: the gravity and the current given in the world
     /// were turned into it when the file was read.
@@ -419,6 +422,7 @@ impl Model {
             base_net: (0.0, Vec3::zeros()),
             drag_pack: DragPack::default(),
             chain,
+            leaves: vec![],
             mount: Pose::identity(),
             vehicle: None,
             warnings: vec![],
@@ -536,6 +540,10 @@ impl Model {
             // a payload held at a frame of the base rides on the vehicle
             v.body = body_dynamics(&self.base, on(None), rho);
         }
+        let has_children: Vec<bool> = (0..self.joints.len()).map(|i| self.parents.contains(&Some(i))).collect();
+        self.leaves = (0..self.joints.len())
+            .map(|i| if has_children[i] { None } else { LeafInertia::new(&self.joints[i], &self.bodies[i].inertia_sym) })
+            .collect();
         let cylinders: Vec<(usize, Cylinder)> =
             self.links.iter().enumerate().flat_map(|(i, l)| l.cylinders.iter().map(move |c| (i, *c))).collect();
         self.drag_pack = DragPack::new(&cylinders, self.fluid.as_ref());

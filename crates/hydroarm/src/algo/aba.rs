@@ -8,10 +8,10 @@ use super::forces::{body_force_t, vehicle_force_t, Terms};
 use super::rnea::{check_fext, check_q};
 use super::{check_len, Data};
 use crate::error::Result;
-use crate::joint::{placement_at, placements_t};
+use crate::joint::{placement_at, placements_t, InertiaPoly, Joint};
 use crate::model::Model;
 use crate::simd::Real;
-use crate::spatial::{Pose, Sym3, Sym6, Vec6, S6, V3};
+use crate::spatial::{fma, Pose, Sym3, Sym6, Vec6, S6, V3};
 
 /// The articulated-body algorithm over any [`Real`]: `data.qdd` from `(q, q̇, τ)`, with
 /// `fext(i)` the external wrench on body `i`. Fills `data.xf, v, g, current, vr, drag, c,
@@ -107,8 +107,15 @@ pub(crate) fn aba_t<T: Real, C: Coeffs<T>>(
             // I^a = I^A_i - U_i U_iᵀ / D_i ;  p^a = p^A_i + I^a c_i + U_i u_i / D_i
             let ia = data.yaba[i].sub_outer(&ui, inv_d);
             let pa = data.pa[i] + ia.mul(&data.c[i]) + ui.scale(uu * inv_d);
-            // I^A_λ(i) += X_iᵀ I^a X_i ;  p^A_λ(i) += X_iᵀ p^a   (a root's into the vehicle's)
-            let iap = joint.inertia_to_parent_t(&data.xf[i], &ia);
+            // I^A_λ(i) += X_iᵀ I^a X_i ;  p^A_λ(i) += X_iᵀ p^a   (a root's into the vehicle's;
+            // a leaf's first term by its polynomial in the angle)
+            let iap = match coeffs.leaf(i) {
+                Some(leaf) => {
+                    let (c, s) = data.xf[i].cos_sin();
+                    leaf.to_parent(c, s, inv_d)
+                }
+                None => joint.inertia_to_parent_t(&data.xf[i], &ia),
+            };
             let pap = joint.to_parent_t(&data.xf[i], &pa);
             match parent {
                 Some(p) => {
@@ -144,6 +151,42 @@ pub(crate) fn aba_t<T: Real, C: Coeffs<T>>(
         let t = &mut data.qdd[..6];
         t[..3].copy_from_slice(&a0.v.0);
         t[3..].copy_from_slice(&a0.w.0);
+    }
+}
+
+/// What a leaf body (one without children) sends its parent in the backward pass, known
+/// once the model is: its articulated inertia is its own, `I^A = I` (rigid, payload and added
+/// mass), constant in its axes, and with `U = I S` its
+///
+/// ```text
+/// X(x)ᵀ (I - U Uᵀ / D) X(x) = P_I(x) - P_U(x) / D
+/// ```
+///
+/// two [`InertiaPoly`]s in the joint's angle (`P_U` of `U Uᵀ`); `D = Sᵀ U + armature` stays
+/// the call's, its armature given with the state.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct LeafInertia {
+    inertia: InertiaPoly,
+    outer: InertiaPoly,
+}
+
+impl LeafInertia {
+    /// For a body of `inertia` (`I^A`) on `joint`: `None` unless the joint turns.
+    pub(crate) fn new(joint: &Joint, inertia: &Sym6<f64>) -> Option<LeafInertia> {
+        let u = joint.inertia_times_s_t(inertia);
+        let outer = Sym6::zero().sub_outer(&u, -1.0);
+        Some(LeafInertia { inertia: joint.inertia_poly(inertia)?, outer: joint.inertia_poly(&outer)? })
+    }
+
+    /// `X(x)ᵀ I^a X(x)` at the angle of cosine `c` and sine `s`, `inv_d = 1 / D`.
+    #[inline(always)]
+    pub(crate) fn to_parent<T: Real>(&self, c: T, s: T, inv_d: T) -> Sym6<T> {
+        let b = InertiaPoly::basis(c, s);
+        let mut x = [T::zero(); 21];
+        for (j, x) in x.iter_mut().enumerate() {
+            *x = fma(-inv_d, self.outer.entry(j, &b), self.inertia.entry(j, &b));
+        }
+        Sym6::from_flat(&x)
     }
 }
 
@@ -243,6 +286,52 @@ mod tests {
     use super::*;
     use crate::spatial::Mat6;
     use crate::tests::Lcg;
+
+    #[test]
+    fn a_leaf_polynomial_is_the_transform_of_its_articulated_inertia() {
+        // X(x)ᵀ (I - U Uᵀ/D) X(x) by the polynomial against the transform at any angle: D-H
+        // rows, URDF joints about any axis, a general joint with a turned post, a prismatic
+        // joint (none); with and without armature
+        use crate::joint::JointKind;
+        use crate::spatial::{Pose, Vec3};
+        let mut rng = Lcg(7);
+        let mut joints: Vec<(Joint, Sym6<f64>)> = vec![];
+        for name in ["lin2010", "alpha5", "bluerov2_alpha5", "rexrov_oberon7", "oberon7"] {
+            let m = crate::io::load_builtin(name).unwrap();
+            joints.extend(m.joints.iter().cloned().zip(m.bodies.iter().map(|b| b.inertia_sym)));
+        }
+        let turned = |u: Vec3, a: f64, p: Vec3| Pose::rot_axis(&u.normalize(), a).then(&Pose::translation(p));
+        let pre = turned(Vec3::new(1.0, 2.0, -0.5), 0.7, Vec3::new(0.3, -0.2, 0.9));
+        let post = turned(Vec3::new(-0.4, 0.1, 1.0), -1.1, Vec3::new(0.05, 0.1, -0.2));
+        let general = Joint::general("j", JointKind::Revolute, pre, Vec3::new(0.2, -1.0, 0.4), 0.3, post);
+        let random = Sym6::from_mat6(&crate::spatial::rigid_inertia(2.5, &rng.vec3(0.2), &rng.inertia()));
+        joints.push((general.clone(), random));
+        assert!(LeafInertia::new(&Joint::general("p", JointKind::Prismatic, pre, Vec3::z(), 0.0, post), &random).is_none());
+        for (joint, inertia) in &joints {
+            let leaf = LeafInertia::new(joint, inertia).expect("a turning joint");
+            let u = joint.inertia_times_s_t(inertia);
+            for k in 0..8 {
+                let q = rng.uniform(-7.0, 7.0);
+                let armature = if k % 2 == 0 { 0.0 } else { rng.uniform(0.0, 0.5) };
+                let inv_d = 1.0 / (joint.project_t(&u) + armature);
+                let x = joint.xf_t(q);
+                let want = joint.inertia_to_parent_t(&x, &inertia.sub_outer(&u, inv_d)).to_flat();
+                let (c, s) = x.cos_sin();
+                let got = leaf.to_parent(c, s, inv_d).to_flat();
+                let scale = want.iter().fold(0.0_f64, |a, w| a.max(w.abs()));
+                for (g, w) in got.iter().zip(&want) {
+                    assert!((g - w).abs() <= 1e-14 * scale, "{}: {g} against {w} at q = {q}", joint.name);
+                }
+            }
+        }
+        // the models keep one for each leaf and for no other body
+        for name in ["lin2010", "rexrov_oberon7"] {
+            let m = crate::io::load_builtin(name).unwrap();
+            for (i, leaf) in m.leaves.iter().enumerate() {
+                assert_eq!(leaf.is_some(), !m.parents.contains(&Some(i)), "{name}, body {i}");
+            }
+        }
+    }
 
     #[test]
     #[cfg(target_arch = "x86_64")]

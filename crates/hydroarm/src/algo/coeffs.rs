@@ -7,6 +7,7 @@
 //! The tree — joints, parents, which bodies are wet, the cylinders' kinds, the lumped bodies'
 //! cross terms — is always [`Coeffs::model`]'s, shared by every lane.
 
+use super::aba::LeafInertia;
 use super::forces::{base_current, drag_stage};
 use crate::hydro::drag::{add_pair_drag, fixed_cd_drag, CylLanes};
 use crate::hydro::lumped::LumpedLanes;
@@ -34,6 +35,12 @@ pub(crate) trait Coeffs<T: Real>: Clone {
     fn drag_stage(&self, vr: &[S6<T>], drag: &mut [S6<T>]);
     /// The same arm(s) in vacuum (a controller's dry model).
     fn dry(&self) -> Self;
+    /// Body `i`'s [`LeafInertia`], if it is a leaf on a turning joint and its coefficients
+    /// are the same in every lane.
+    #[inline(always)]
+    fn leaf(&self, _i: usize) -> Option<&LeafInertia> {
+        None
+    }
 }
 
 /// One body's coefficients.
@@ -137,6 +144,10 @@ impl<T: Real> Coeffs<T> for Model {
     #[inline(always)]
     fn drag_stage(&self, vr: &[S6<T>], drag: &mut [S6<T>]) {
         drag_stage(self, vr, drag)
+    }
+    #[inline(always)]
+    fn leaf(&self, i: usize) -> Option<&LeafInertia> {
+        self.leaves[i].as_ref()
     }
     fn dry(&self) -> Model {
         self.with_fluid(None)

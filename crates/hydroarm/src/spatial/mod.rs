@@ -642,6 +642,24 @@ impl<T: Real> Sym6<T> {
             c: Sym3::lower(&M3::splat(&m.fixed_view::<3, 3>(3, 3).into_owned())),
         }
     }
+    /// The 21 numbers in a row: `A`'s lower triangle, `B` column by column, `C`'s.
+    #[inline(always)]
+    pub fn to_flat(&self) -> [T; 21] {
+        let (a, b, c) = (&self.a.0, &self.b.0, &self.c.0);
+        [
+            a[0], a[1], a[2], a[3], a[4], a[5], b[0][0], b[0][1], b[0][2], b[1][0], b[1][1], b[1][2], b[2][0], b[2][1], b[2][2],
+            c[0], c[1], c[2], c[3], c[4], c[5],
+        ]
+    }
+    /// From [`to_flat`](Self::to_flat)'s numbers.
+    #[inline(always)]
+    pub fn from_flat(x: &[T; 21]) -> Self {
+        Sym6 {
+            a: Sym3([x[0], x[1], x[2], x[3], x[4], x[5]]),
+            b: M3([[x[6], x[7], x[8]], [x[9], x[10], x[11]], [x[12], x[13], x[14]]]),
+            c: Sym3([x[15], x[16], x[17], x[18], x[19], x[20]]),
+        }
+    }
     /// `I x`.
     #[inline(always)]
     pub fn mul(&self, x: &S6<T>) -> S6<T> {
