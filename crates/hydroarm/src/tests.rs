@@ -609,40 +609,45 @@ fn dh_steps_equal_the_general_placement() {
 /// Each row of the lanes' breakdown ([`torque_terms_rows`]) against one state's, on `rows`
 /// random states of `arm`.
 pub(crate) fn check_breakdown_rows(arm: &Model, rng: &mut Lcg, rows: usize, q: impl Fn(&mut Lcg) -> Vec<f64>) {
-    use crate::algo::terms::{torque_terms_rows, TermsWork};
-    use crate::spatial::S6;
+    use crate::algo::terms::{torque_terms_rows, Given, TermsWork};
     let nv = arm.nv();
     let states: Vec<[Vec<f64>; 3]> = (0..rows).map(|_| [q(rng), rng.vec(nv, 1.5), rng.vec(nv, 3.0)]).collect();
     let flat = |j: usize| states.iter().flat_map(|s| s[j].clone()).collect::<Vec<f64>>();
     let (q, qd, qdd) = (flat(0), flat(1), flat(2));
-    // the body drag as a simulation's plant leaves it at each sample (the ABA at its (q, q̇),
-    // under any torque), for the breakdown to take instead of computing it
+    // the plant's workspace as a simulation's leaves it at each sample (the ABA at its
+    // (q, q̇), under any torque): the body drag and a floating base's state, for the
+    // breakdown to take instead of computing them
     let n = arm.dof();
-    let plant_drag: Option<Vec<f64>> = arm.fluid.is_some().then(|| {
-        let mut data = Data::new(arm);
-        states
-            .iter()
-            .flat_map(|[q, qd, _]| {
-                crate::algo::aba::forward_dynamics(arm, &mut data, q, qd, &vec![0.3; nv], None).unwrap();
-                data.drag[..n].iter().flat_map(|d| d.to_array()).collect::<Vec<f64>>()
-            })
-            .collect()
-    });
-    let given = [("the CPU's, drag given", TermsWork::new(arm)), ("two, drag given", TermsWork::two_lanes(arm))];
-    let cases = [("the CPU's", TermsWork::new(arm)), ("two", TermsWork::two_lanes(arm))]
-        .into_iter()
-        .map(|c| (c, false))
-        .chain(given.into_iter().filter(|_| plant_drag.is_some()).map(|c| (c, true)));
+    let plants: Vec<Data> = states
+        .iter()
+        .map(|[q, qd, _]| {
+            let mut data = Data::new(arm);
+            crate::algo::aba::forward_dynamics(arm, &mut data, q, qd, &vec![0.3; nv], None).unwrap();
+            data
+        })
+        .collect();
+    let plant_drag: Vec<f64> = plants.iter().flat_map(|d| d.drag[..n].iter().flat_map(|d| d.to_array())).collect();
+    let plant_base: Vec<f64> =
+        plants.iter().flat_map(|d| d.base_g.0.into_iter().chain(d.base_u.0).chain(d.base_v.to_array())).collect();
+    let given = Given {
+        drag: arm.fluid.is_some().then_some(&plant_drag[..]),
+        base: arm.floating().then_some(&plant_base[..]),
+    };
     let mut data = Data::new(arm);
     let want: Vec<_> = states.iter().map(|[q, qd, qdd]| torque_terms(arm, &mut data, q, qd, qdd).unwrap()).collect();
-    for ((lanes, mut work), with_drag) in cases {
-        let mut out = vec![f64::NAN; rows * 7 * nv];
-        let drag = if with_drag { plant_drag.as_deref() } else { None };
-        torque_terms_rows(arm, &mut work, &q, &qd, &qdd, drag, &mut out);
-        for (r, want) in want.iter().enumerate() {
-            for (k, part) in want.parts.iter().enumerate() {
-                let got = &out[(r * 7 + k) * nv..(r * 7 + k + 1) * nv];
-                assert!(close(got, part, 1e-12), "{lanes} lanes, row {r}, part {k}: {got:?} vs {part:?}");
+    for (lanes, with_plant) in [("the CPU's", false), ("the CPU's", true), ("two", false), ("two", true)] {
+        let mut work = if lanes == "two" { TermsWork::two_lanes(arm) } else { TermsWork::new(arm) };
+        let lanes = format!("{lanes} lanes{}", if with_plant { ", the plant's drag and base given" } else { "" });
+        let given = if with_plant { given } else { Given::default() };
+        for joints_only in [false, true] {
+            let mut out = vec![f64::NAN; rows * 7 * nv];
+            torque_terms_rows(arm, &mut work, &q, &qd, &qdd, &given, joints_only, &mut out);
+            for (r, want) in want.iter().enumerate() {
+                for (k, part) in want.parts.iter().enumerate() {
+                    let got = &out[(r * 7 + k) * nv..(r * 7 + k + 1) * nv];
+                    let from = if joints_only { nv - n } else { 0 };
+                    assert!(close(&got[from..], &part[from..], 1e-12), "{lanes}, row {r}, part {k}: {got:?} vs {part:?}");
+                }
             }
         }
         // a run's breakdown (sample by sample, in lane order, flushed at each full block and
@@ -652,9 +657,7 @@ pub(crate) fn check_breakdown_rows(arm: &Model, rng: &mut Lcg, rows: usize, q: i
         let mut terms = vec![Vec::new(); 9];
         for _ in 0..repeat {
             for (r, [q, qd, qdd]) in states.iter().enumerate() {
-                let d: Option<Vec<S6>> =
-                    drag.map(|d| d[r * 6 * n..(r + 1) * 6 * n].chunks(6).map(|c| S6::from_array(c.try_into().unwrap())).collect());
-                run.push(arm, q, qd, qdd, d.as_deref(), &mut terms);
+                run.push(arm, q, qd, qdd, with_plant.then_some(&plants[r]), &mut terms);
             }
         }
         run.flush(arm, &mut terms);

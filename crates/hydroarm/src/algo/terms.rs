@@ -34,7 +34,7 @@ crate::simd::dispatch::one_state_tiers! {
     fn torque_terms_into = terms_plain | terms_avx2 | terms_avx512(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
         let (qj, qdj, _) = split_base(model, data, q, Some(qd), None);
         terms_kinematics(model, data, qj, qdj, true);
-        terms_parts(model, data, qd, qdd, out);
+        terms_parts(model, data, qd, qdd, true, out);
     }
 }
 
@@ -48,10 +48,9 @@ crate::simd::dispatch::one_state_tiers! {
 /// `examples/bench_simulate`: 22.1–22.8 ms at eight lanes, 20.2–20.8 ms at four; Xeon
 /// family 6 model 167).
 ///
-/// `drag`, when given, is each row's body drag wrenches (`rows × 6 n`, body by body, `[n; f]`
-/// in body axes, as `Data::drag` holds them after an ABA or RNEA at the row's `(q, q̇)`):
-/// a simulation's plant has just computed them at each sample, so the breakdown takes them
-/// instead of computing them again.
+/// `given` brings what a simulation's plant has just computed at each row's `(q, q̇)`, for
+/// the breakdown to take instead of computing it again; with `joints_only` each row's
+/// base entries are left as they were (a simulation records the joints' alone).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn torque_terms_rows(
     model: &Model,
@@ -59,24 +58,45 @@ pub(crate) fn torque_terms_rows(
     q: &[f64],
     qd: &[f64],
     qdd: &[f64],
-    drag: Option<&[f64]>,
+    given: &Given<'_>,
+    joints_only: bool,
     out: &mut [f64],
 ) {
     #[cfg(target_arch = "x86_64")]
     if work.four {
         // SAFETY: the CPU runs AVX2 and FMA (`TermsWork::new` asked).
-        return unsafe { terms_rows_w4(model, work, q, qd, qdd, drag, out) };
+        return unsafe { terms_rows_w4(model, work, q, qd, qdd, given, joints_only, out) };
     }
     let w2 = work.w2.get_or_insert_with(|| Data::new(model));
-    terms_rows(model, w2, &mut work.one, &mut work.lanes2, q, qd, qdd, drag, out);
+    terms_rows(model, w2, &mut work.one, &mut work.lanes2, q, qd, qdd, given, joints_only, out);
+}
+
+/// What [`torque_terms_rows`] may be given of each row, as `Data` holds it after an ABA or
+/// RNEA at the row's `(q, q̇)`.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct Given<'a> {
+    /// The body drag wrenches (`rows × 6 n`, body by body, `[n; f]` in body axes: `Data::drag`).
+    pub drag: Option<&'a [f64]>,
+    /// A floating base's gravity, current and velocity in its axes (`rows × 12`:
+    /// `Data::base_g`, `base_u`, `base_v` as `[ω; v]`).
+    pub base: Option<&'a [f64]>,
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[allow(clippy::too_many_arguments)]
-unsafe fn terms_rows_w4(model: &Model, work: &mut TermsWork, q: &[f64], qd: &[f64], qdd: &[f64], drag: Option<&[f64]>, out: &mut [f64]) {
+unsafe fn terms_rows_w4(
+    model: &Model,
+    work: &mut TermsWork,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    given: &Given<'_>,
+    joints_only: bool,
+    out: &mut [f64],
+) {
     let w4 = work.w4.get_or_insert_with(|| Data::new(model));
-    terms_rows(model, w4, &mut work.one, &mut work.lanes4, q, qd, qdd, drag, out);
+    terms_rows(model, w4, &mut work.one, &mut work.lanes4, q, qd, qdd, given, joints_only, out);
 }
 
 /// The workspaces of [`torque_terms_rows`]: its recursion's at the width it runs (made at
@@ -117,10 +137,12 @@ fn terms_rows<T: Real>(
     q: &[f64],
     qd: &[f64],
     qdd: &[f64],
-    drag: Option<&[f64]>,
+    given: &Given<'_>,
+    joints_only: bool,
     out: &mut [f64],
 ) {
     let (nq, nv, n) = (model.nq(), model.nv(), model.dof());
+    let drag = given.drag;
     let off = nv - n;
     let m = TERM_NAMES.len() * nv;
     let rows = out.len() / m;
@@ -147,8 +169,18 @@ fn terms_rows<T: Real>(
             let mut v = [[0.0; 6]; MAX_LANES];
             for k in 0..w {
                 let r = row(k);
-                split_base(model, one, &q[r * nq..(r + 1) * nq], Some(&qd[r * nv..(r + 1) * nv]), None);
-                (g[k], u[k], v[k]) = (one.base_g.0, one.base_u.0, one.base_v.to_array());
+                match given.base {
+                    Some(b) => {
+                        let b = &b[r * 12..(r + 1) * 12];
+                        g[k] = [b[0], b[1], b[2]];
+                        u[k] = [b[3], b[4], b[5]];
+                        v[k] = [b[6], b[7], b[8], b[9], b[10], b[11]];
+                    }
+                    None => {
+                        split_base(model, one, &q[r * nq..(r + 1) * nq], Some(&qd[r * nv..(r + 1) * nv]), None);
+                        (g[k], u[k], v[k]) = (one.base_g.0, one.base_u.0, one.base_v.to_array());
+                    }
+                }
             }
             data.base_g = V3(std::array::from_fn(|c| T::from_fn(|k| g[k][c])));
             data.base_u = V3(std::array::from_fn(|c| T::from_fn(|k| u[k][c])));
@@ -161,7 +193,7 @@ fn terms_rows<T: Real>(
                 *d = S6::from_array([at(0), at(1), at(2), at(3), at(4), at(5)]);
             }
         }
-        terms_parts(model, data, lqd, lqdd, lout);
+        terms_parts(model, data, lqd, lqdd, !joints_only, lout);
         for k in 0..w.min(rows - r0) {
             let o = &mut out[(r0 + k) * m..(r0 + k + 1) * m];
             for (o, l) in o.iter_mut().zip(lout.iter()) {
@@ -211,12 +243,13 @@ fn terms_kinematics<T: Real>(model: &Model, data: &mut Data<T>, q: &[T], qd: &[T
 
 /// The accelerations, each part's body forces and their projection, from the kinematics in
 /// `data`, over any [`Real`]; `qd`, `qdd` and `out` are of `nv` (`7 × nv`, part by part), a
-/// floating base's six entries first in each.
+/// floating base's six entries first in each (left as they were unless `base`).
 #[inline(always)]
-fn terms_parts<T: Real>(model: &Model, data: &mut Data<T>, qd: &[T], qdd: &[T], out: &mut [T]) {
+fn terms_parts<T: Real>(model: &Model, data: &mut Data<T>, qd: &[T], qdd: &[T], base: bool, out: &mut [T]) {
     let n = model.dof();
     let nv = model.nv();
     let off = nv - n;
+    let base = base && off > 0;
     // a floating base's acceleration a_0 (given) belongs with q̈'s part
     let a0 = if off > 0 { from_free_flyer(&qdd[..6]) } else { S6::zero() };
     let (qd, qdd) = (&qd[off..], &qdd[off..]);
@@ -238,7 +271,7 @@ fn terms_parts<T: Real>(model: &Model, data: &mut Data<T>, qd: &[T], qdd: &[T], 
     }
     // the vehicle's own parts, with its drag
     let mut base_parts = [S6::zero(); 7];
-    if let Some(vehicle) = &model.vehicle {
+    if let (Some(vehicle), true) = (&model.vehicle, base) {
         let (v0, g0, u0) = (data.base_v, data.base_g, data.base_u);
         let drag0 = -vehicle_force_t(model, &vehicle.body, &v0, Some(&u0), &g0, DRAG, None);
         base_parts = body_parts_t(&vehicle.body, &v0, &a0, &S6::zero(), &g0, Some(&u0), &drag0);
@@ -260,7 +293,7 @@ fn terms_parts<T: Real>(model: &Model, data: &mut Data<T>, qd: &[T], qdd: &[T], 
                     *fp += joint.to_parent_t(x, f);
                 }
             }
-            None if off > 0 => {
+            None if base => {
                 for (k, f) in parts.iter().enumerate() {
                     base_parts[k] += joint.to_parent_t(&data.xf[i], f);
                 }
@@ -268,7 +301,7 @@ fn terms_parts<T: Real>(model: &Model, data: &mut Data<T>, qd: &[T], qdd: &[T], 
             None => {}
         }
     }
-    if off > 0 {
+    if base {
         for (k, f) in base_parts.iter().enumerate() {
             to_free_flyer(f, &mut out[k * nv..k * nv + 6]);
         }

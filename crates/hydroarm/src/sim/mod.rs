@@ -41,7 +41,7 @@ pub use batch::{simulate_many, summarise_many, RunSummary, SUMMARY_NAMES};
 pub use vehicle::{Allocation, VehicleControl, VehicleMode, VehicleTrajectory};
 
 use crate::algo::coeffs::Coeffs;
-use crate::algo::terms::{torque_terms_rows, TermsWork};
+use crate::algo::terms::{torque_terms_rows, Given, TermsWork};
 use crate::algo::TERM_NAMES;
 use crate::error::{Error, Result};
 use crate::algo::Data;
@@ -618,15 +618,19 @@ fn diverged(model: &Model, t: f64, y: &[f64]) -> Error {
 /// The torque breakdown of a run's samples, taken a block of samples at a time with a sample
 /// per SIMD lane ([`torque_terms_rows`]): each sample's parts depend on its state alone, and
 /// the lanes take a block for about 0.6 of what one sample at a time cost, even though one
-/// sample could reuse the kinematics of its plant's ABA and the lanes redo them.
+/// sample could reuse the kinematics of its plant's ABA and the lanes redo them. What the
+/// plant's ABA leaves at the sample and the breakdown needs as it is — the bodies' drag, a
+/// floating base's state in its axes — it takes from the plant.
 pub(crate) struct Breakdown {
     /// The block's states (full: a floating base's entries first), their count, its parts.
     q: Vec<f64>,
     qd: Vec<f64>,
     qdd: Vec<f64>,
     rows: usize,
-    /// The block's body drag wrenches, when every sample brought them (`6 n` a sample).
+    /// The block's body drag wrenches (`6 n` a sample) and a floating base's state (12 a
+    /// sample, [`Given::base`]), when every sample brought its plant's.
     drag: Vec<f64>,
+    base: Vec<f64>,
     given: bool,
     parts: Vec<f64>,
     work: TermsWork,
@@ -649,6 +653,7 @@ impl Breakdown {
             qdd: vec![0.0; BREAKDOWN_ROWS * nv],
             rows: 0,
             drag: vec![0.0; BREAKDOWN_ROWS * 6 * model.dof()],
+            base: vec![0.0; if model.floating() { BREAKDOWN_ROWS * 12 } else { 0 }],
             given: true,
             parts: vec![0.0; BREAKDOWN_ROWS * TERM_NAMES.len() * nv],
             work,
@@ -656,26 +661,28 @@ impl Breakdown {
     }
 
     /// Add a sample's state `(q, v, v̇)` (`nq`, `nv`, `nv`) and, if the plant has just
-    /// computed them at that `(q, v)`, its bodies' drag wrenches (`Data::drag`); a full
-    /// block's breakdown goes into `terms` (the joints' entries of each part, [`TERM_NAMES`]'
-    /// order).
-    #[allow(clippy::needless_range_loop, clippy::manual_memcpy)]
-    pub(crate) fn push(&mut self, model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], drag: Option<&[crate::spatial::S6]>, terms: &mut [Vec<f64>]) {
-        let (nq, nv, n, r) = (model.nq(), model.nv(), model.dof(), self.rows);
-        // (indexed, as in `Plant::eval`)
-        for j in 0..nq {
-            self.q[r * nq + j] = q[j];
-        }
-        for j in 0..nv {
-            self.qd[r * nv + j] = qd[j];
-            self.qdd[r * nv + j] = qdd[j];
-        }
-        match drag {
+    /// evaluated its ABA at that `(q, v)`, the plant's workspace `plant` (its drag and base
+    /// state are taken from it); a full block's breakdown goes into `terms` (the joints'
+    /// entries of each part, [`TERM_NAMES`]' order).
+    pub(crate) fn push(&mut self, model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], plant: Option<&Data>, terms: &mut [Vec<f64>]) {
+        let (nq, nv, n, r) = (q.len(), qd.len(), model.dof(), self.rows);
+        copy_few(&mut self.q[r * nq..(r + 1) * nq], q);
+        copy_few(&mut self.qd[r * nv..(r + 1) * nv], qd);
+        copy_few(&mut self.qdd[r * nv..(r + 1) * nv], qdd);
+        match plant {
             Some(d) if self.given => {
-                for i in 0..n {
-                    let (w, v) = (d[i].w.0, d[i].v.0);
-                    let o = &mut self.drag[(r * n + i) * 6..(r * n + i + 1) * 6];
-                    (o[0], o[1], o[2], o[3], o[4], o[5]) = (w[0], w[1], w[2], v[0], v[1], v[2]);
+                if model.fluid.is_some() {
+                    for i in 0..n {
+                        let (w, v) = (d.drag[i].w.0, d.drag[i].v.0);
+                        let o = &mut self.drag[(r * n + i) * 6..(r * n + i + 1) * 6];
+                        (o[0], o[1], o[2], o[3], o[4], o[5]) = (w[0], w[1], w[2], v[0], v[1], v[2]);
+                    }
+                }
+                if model.floating() {
+                    let (g, u, v) = (d.base_g.0, d.base_u.0, d.base_v.to_array());
+                    let o = &mut self.base[r * 12..(r + 1) * 12];
+                    (o[0], o[1], o[2], o[3], o[4], o[5]) = (g[0], g[1], g[2], u[0], u[1], u[2]);
+                    (o[6], o[7], o[8], o[9], o[10], o[11]) = (v[0], v[1], v[2], v[3], v[4], v[5]);
                 }
             }
             _ => self.given = false,
@@ -694,14 +701,47 @@ impl Breakdown {
         }
         let m = TERM_NAMES.len() * nv;
         let parts = &mut self.parts[..r * m];
-        let drag = self.given.then(|| &self.drag[..r * 6 * n]);
-        torque_terms_rows(model, &mut self.work, &self.q[..r * nq], &self.qd[..r * nv], &self.qdd[..r * nv], drag, parts);
+        let given = match self.given {
+            true => Given {
+                drag: model.fluid.is_some().then(|| &self.drag[..r * 6 * n]),
+                base: model.floating().then(|| &self.base[..r * 12]),
+            },
+            false => Given::default(),
+        };
+        torque_terms_rows(model, &mut self.work, &self.q[..r * nq], &self.qd[..r * nv], &self.qdd[..r * nv], &given, true, parts);
         for row in parts.chunks_exact(m) {
             for (k, p) in row.chunks_exact(nv).enumerate() {
                 push_few(&mut terms[k], &p[nv - n..]);
             }
         }
         self.rows = 0;
+        self.given = true;
+    }
+}
+
+/// `to.copy_from_slice(x)` for the few numbers of one sample, as [`push_few`] does.
+#[inline(always)]
+pub(crate) fn copy_few(to: &mut [f64], x: &[f64]) {
+    #[inline(always)]
+    fn fixed<const N: usize>(to: &mut [f64], x: &[f64]) {
+        let (to, x): (&mut [f64; N], &[f64; N]) = (to.try_into().expect("N is the length"), x.try_into().expect("N is the length"));
+        *to = *x;
+    }
+    match x.len() {
+        1 => fixed::<1>(to, x),
+        2 => fixed::<2>(to, x),
+        3 => fixed::<3>(to, x),
+        4 => fixed::<4>(to, x),
+        5 => fixed::<5>(to, x),
+        6 => fixed::<6>(to, x),
+        7 => fixed::<7>(to, x),
+        8 => fixed::<8>(to, x),
+        9 => fixed::<9>(to, x),
+        10 => fixed::<10>(to, x),
+        11 => fixed::<11>(to, x),
+        12 => fixed::<12>(to, x),
+        13 => fixed::<13>(to, x),
+        _ => to.copy_from_slice(x),
     }
 }
 
@@ -766,8 +806,7 @@ fn record(
     if let Some(terms) = terms {
         // τ = Σ_k τ^k(q, q̇, q̈) + G² J_m q̈ + τ_f(q̇)
         // the plant's drag at this (q, q̇), from the evaluation above (in a fluid)
-        let drag = model.fluid.is_some().then_some(&plant.data.drag[..n]);
-        terms.push(model, q, qd, qdd, drag, &mut out.terms);
+        terms.push(model, q, qd, qdd, Some(&plant.data), &mut out.terms);
         let base = TERM_NAMES.len();
         for i in 0..n {
             out.terms[base].push(plant.armature[i] * qdd[i]);

@@ -763,10 +763,9 @@ fn record(
         push_few(&mut vout.thrust, plant.thrusts(y));
     }
     if let Some(terms) = terms {
-        // the joints' entries of the floating breakdown
-        // the plant's drag on the arm's bodies at this (q, v), from the evaluation above
-        let drag = model.fluid.is_some().then_some(&plant.data.drag[..n]);
-        terms.push(model, q, v, acc, drag, &mut out.terms);
+        // the joints' entries of the floating breakdown; the plant's drag on the arm's bodies
+        // and its base state at this (q, v), from the evaluation above
+        terms.push(model, q, v, acc, Some(&plant.data), &mut out.terms);
         let base = TERM_NAMES.len();
         for i in 0..n {
             out.terms[base].push(plant.armature[i] * acc[6 + i]);
