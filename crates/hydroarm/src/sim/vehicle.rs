@@ -470,6 +470,8 @@ struct VehicleController<'a> {
     p_ref: Vec3,
     quat_ref: [f64; 4],
     integral: [f64; 6],
+    /// The error at the last command (the tick's sample records it).
+    last_error: [f64; 6],
     data: Data,
     /// The feedforward's state `(q, v, a)`.
     ff: (Vec<f64>, Vec<f64>, Vec<f64>),
@@ -493,6 +495,7 @@ impl VehicleController<'_> {
     #[inline(always)]
     fn command(&mut self, model: &Model, q: &[f64], r: &M3<f64>, v: &[f64], reference: (&[f64], &[f64], &[f64]), period: f64, out: &mut [f64; 6]) {
         let e = self.error(q, r);
+        self.last_error = e;
         for (i, ek) in self.integral.iter_mut().zip(&e) {
             *i += ek * period;
         }
@@ -574,6 +577,7 @@ fn simulate_vehicle_t(
         p_ref: Vec3::zeros(),
         quat_ref: [0.0, 0.0, 0.0, 1.0],
         integral: [0.0; 6],
+        last_error: [0.0; 6],
         data: Data::new(model),
         ff: (vec![0.0; 7 + n], vec![0.0; nv], vec![0.0; nv]),
     };
@@ -660,7 +664,8 @@ fn simulate_vehicle_t(
             // deliver the first command already (not nothing, which would drop it at the start)
             y[12 + 2 * n..].copy_from_slice(&plant.cmd);
         }
-        record(&mut plant, sim, &mut out, &mut vout, &vc, t, &y, r, &wrench, &mut f0, terms.as_mut())?;
+        // (at the tick: the pose error the command has just taken)
+        record(&mut plant, sim, &mut out, &mut vout, &vc, Some(&vc.last_error), t, &y, r, &wrench, &mut f0, terms.as_mut())?;
         if k + 1 >= samples {
             break;
         }
@@ -674,7 +679,7 @@ fn simulate_vehicle_t(
                     check_finite(tj, &y)?;
                     if j + 1 < last {
                         let r = refs.at(&sim.reference, j + 1);
-                        record(&mut plant, sim, &mut out, &mut vout, &vc, tj, &y, r, &wrench, &mut f0, terms.as_mut())?;
+                        record(&mut plant, sim, &mut out, &mut vout, &vc, None, tj, &y, r, &wrench, &mut f0, terms.as_mut())?;
                     }
                 }
             }
@@ -691,7 +696,7 @@ fn simulate_vehicle_t(
                 for (ts, ys) in &pending {
                     check_finite(*ts, ys)?;
                     sim.reference.eval(*ts, &mut qr, &mut qdr, &mut qddr);
-                    record(&mut plant, sim, &mut out, &mut vout, &vc, *ts, ys, (&qr, &qdr, &qddr), &wrench, &mut f0, terms.as_mut())?;
+                    record(&mut plant, sim, &mut out, &mut vout, &vc, None, *ts, ys, (&qr, &qdr, &qddr), &wrench, &mut f0, terms.as_mut())?;
                 }
                 check_finite(t1, &y)?;
             }
@@ -720,7 +725,8 @@ fn check_finite(t: f64, y: &[f64]) -> Result<()> {
     }
 }
 
-/// Append one sample of the coupled run.
+/// Append one sample of the coupled run; `error` is its pose error where the caller has it
+/// (at a tick, the command's), else it is computed.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn record(
@@ -729,6 +735,7 @@ fn record(
     out: &mut Trajectory,
     vout: &mut VehicleTrajectory,
     vc: &VehicleController<'_>,
+    error: Option<&[f64; 6]>,
     t: f64,
     y: &[f64],
     (qr, qdr, qddr): (&[f64], &[f64], &[f64]),
@@ -756,7 +763,11 @@ fn record(
     push_few(&mut out.qdd_ref, qddr);
     push_few(&mut vout.pose, &q[..7]);
     push_few(&mut vout.velocity, &v[..6]);
-    push_few(&mut vout.error, &vc.error(q, &plant.data.base_pose.r));
+    let error = match error {
+        Some(e) => *e,
+        None => vc.error(q, &plant.data.base_pose.r),
+    };
+    push_few(&mut vout.error, &error);
     push_few(&mut vout.demand, demand);
     push_few(&mut vout.delivered, &plant.tau[..6]);
     if !plant.thrusters.is_empty() {
