@@ -211,19 +211,8 @@ fn rot_z_tr<T: Real>(c: T, s: T, x: &V3<T>) -> V3<T> {
 pub(crate) enum Xf<T> {
     /// `Rz(q + offset)` between the joint's steps, as `(cos, sin)`.
     Rz(T, T),
-    /// Any other joint: its pose, and the cosine and sine of a turning joint's angle
-    /// `q + offset` (`(1, 0)` for any other), which [`InertiaPoly`] takes.
-    Pose(Pose<T>, T, T),
-}
-
-impl<T: Real> Xf<T> {
-    /// The cosine and sine of a turning joint's angle `q + offset`.
-    #[inline(always)]
-    pub(crate) fn cos_sin(&self) -> (T, T) {
-        match *self {
-            Xf::Rz(c, s) | Xf::Pose(_, c, s) => (c, s),
-        }
-    }
+    /// Any other joint.
+    Pose(Pose<T>),
 }
 
 /// `X(x)ᵀ I X(x)` of a constant symmetric `I` through a turning joint, as the trigonometric
@@ -409,7 +398,7 @@ impl Joint {
         if self.steps.is_some() {
             Xf::Rz(c, s)
         } else {
-            Xf::Pose(self.placement_trig_t(q, s, c), c, s)
+            Xf::Pose(self.placement_trig_t(q, s, c))
         }
     }
 
@@ -418,7 +407,7 @@ impl Joint {
     pub(crate) fn pose_t<T: Real>(&self, x: &Xf<T>) -> Pose<T> {
         match (x, &self.steps) {
             (Xf::Rz(c, s), Some(_)) => self.revolute_z(*c, *s),
-            (Xf::Pose(p, ..), _) => *p,
+            (Xf::Pose(p), _) => *p,
             (Xf::Rz(..), None) => unreachable!("only joints with steps carry Rz"),
         }
     }
@@ -446,7 +435,7 @@ impl Joint {
                 Steps::Mdh { c, s, .. } => rot_z_tr(*cz, *sz, &rot_x_tr(T::splat(c), T::splat(s), v)),
                 Steps::Dh { c, s, .. } => rot_x_tr(T::splat(c), T::splat(s), &rot_z_tr(*cz, *sz, v)),
             },
-            (Xf::Pose(p, ..), _) => p.r.tr_mul(v),
+            (Xf::Pose(p), _) => p.r.tr_mul(v),
             _ => unreachable!("only joints with steps carry Rz"),
         }
     }
@@ -513,6 +502,21 @@ impl Joint {
             k[4][j] = f4[j] - k0 - h * (kc + ks);
         }
         Some(InertiaPoly(k))
+    }
+
+    /// How a turning joint's placement gives back the cosine and sine of its angle:
+    /// `R = R_pre R_u(x) R_post` and, for a unit `w ⊥ u` and `w' = u × w`,
+    /// `R_u(x) w = cos x w + sin x w'`, so `cos x = aᵀ R m` and `sin x = bᵀ R m` with the
+    /// constants `a = R_pre w`, `b = R_pre w'`, `m = R_postᵀ w`: returns `(a, b, m)`.
+    pub(crate) fn angle_forms(&self) -> Option<[Vec3; 3]> {
+        if !self.kind.turns() {
+            return None;
+        }
+        let u = self.axis;
+        let w = if u.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() };
+        let w = (w - u * u.dot(&w)).normalize();
+        let (pre, post) = (self.pre.rotation(), self.post.rotation());
+        Some([pre * w, pre * u.cross(&w), post.transpose() * w])
     }
 
     /// `I S` for a spatial inertia `I` (composite or articulated): a column of `I` for a

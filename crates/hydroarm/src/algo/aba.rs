@@ -8,10 +8,10 @@ use super::forces::{body_force_t, vehicle_force_t, Terms};
 use super::rnea::{check_fext, check_q};
 use super::{check_len, Data};
 use crate::error::Result;
-use crate::joint::{placement_at, placements_t, InertiaPoly, Joint};
+use crate::joint::{placement_at, placements_t, InertiaPoly, Joint, Xf};
 use crate::model::Model;
 use crate::simd::Real;
-use crate::spatial::{fma, Pose, Sym3, Sym6, Vec6, S6, V3};
+use crate::spatial::{fma, Pose, Sym3, Sym6, Vec3, Vec6, S6, V3};
 
 /// The articulated-body algorithm over any [`Real`]: `data.qdd` from `(q, q̇, τ)`, with
 /// `fext(i)` the external wrench on body `i`. Fills `data.xf, v, g, current, vr, drag, c,
@@ -111,7 +111,7 @@ pub(crate) fn aba_t<T: Real, C: Coeffs<T>>(
             // a leaf's first term by its polynomial in the angle)
             let iap = match coeffs.leaf(i) {
                 Some(leaf) => {
-                    let (c, s) = data.xf[i].cos_sin();
+                    let (c, s) = leaf.cos_sin(&data.xf[i]);
                     leaf.to_parent(c, s, inv_d)
                 }
                 None => joint.inertia_to_parent_t(&data.xf[i], &ia),
@@ -168,6 +168,8 @@ pub(crate) fn aba_t<T: Real, C: Coeffs<T>>(
 pub(crate) struct LeafInertia {
     inertia: InertiaPoly,
     outer: InertiaPoly,
+    /// [`Joint::angle_forms`]: the angle's cosine and sine from a placement held as a pose.
+    forms: [Vec3; 3],
 }
 
 impl LeafInertia {
@@ -175,7 +177,23 @@ impl LeafInertia {
     pub(crate) fn new(joint: &Joint, inertia: &Sym6<f64>) -> Option<LeafInertia> {
         let u = joint.inertia_times_s_t(inertia);
         let outer = Sym6::zero().sub_outer(&u, -1.0);
-        Some(LeafInertia { inertia: joint.inertia_poly(inertia)?, outer: joint.inertia_poly(&outer)? })
+        let forms = joint.angle_forms()?;
+        Some(LeafInertia { inertia: joint.inertia_poly(inertia)?, outer: joint.inertia_poly(&outer)?, forms })
+    }
+
+    /// The cosine and sine of the joint's angle at the placement `x`: a D-H row carries
+    /// them, a pose gives them back by [`Joint::angle_forms`] (two dot products after a 3×3
+    /// product, where carrying them in every placement would copy more of every recursion's).
+    #[inline(always)]
+    pub(crate) fn cos_sin<T: Real>(&self, x: &Xf<T>) -> (T, T) {
+        match x {
+            Xf::Rz(c, s) => (*c, *s),
+            Xf::Pose(p) => {
+                let [a, b, m] = &self.forms;
+                let rm = p.r.mul(&V3::splat(m));
+                (rm.dot(&V3::splat(a)), rm.dot(&V3::splat(b)))
+            }
+        }
     }
 
     /// `X(x)ᵀ I^a X(x)` at the angle of cosine `c` and sine `s`, `inv_d = 1 / D`.
@@ -316,7 +334,9 @@ mod tests {
                 let inv_d = 1.0 / (joint.project_t(&u) + armature);
                 let x = joint.xf_t(q);
                 let want = joint.inertia_to_parent_t(&x, &inertia.sub_outer(&u, inv_d)).to_flat();
-                let (c, s) = x.cos_sin();
+                let (c, s) = leaf.cos_sin(&x);
+                let x0 = q + joint.offset;
+                assert!((c - x0.cos()).abs() < 1e-14 && (s - x0.sin()).abs() < 1e-14, "{}: the angle back at q = {q}", joint.name);
                 let got = leaf.to_parent(c, s, inv_d).to_flat();
                 let scale = want.iter().fold(0.0_f64, |a, w| a.max(w.abs()));
                 for (g, w) in got.iter().zip(&want) {
