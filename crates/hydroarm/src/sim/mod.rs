@@ -719,6 +719,28 @@ impl Breakdown {
     }
 }
 
+/// `$fixed::<N>($args)` for `N = $len` from 1 to 13 (a sample's few numbers), else `$other`.
+macro_rules! by_few {
+    ($len:expr, $fixed:ident($($arg:expr),*), $other:expr) => {
+        match $len {
+            1 => $fixed::<1>($($arg),*),
+            2 => $fixed::<2>($($arg),*),
+            3 => $fixed::<3>($($arg),*),
+            4 => $fixed::<4>($($arg),*),
+            5 => $fixed::<5>($($arg),*),
+            6 => $fixed::<6>($($arg),*),
+            7 => $fixed::<7>($($arg),*),
+            8 => $fixed::<8>($($arg),*),
+            9 => $fixed::<9>($($arg),*),
+            10 => $fixed::<10>($($arg),*),
+            11 => $fixed::<11>($($arg),*),
+            12 => $fixed::<12>($($arg),*),
+            13 => $fixed::<13>($($arg),*),
+            _ => $other,
+        }
+    };
+}
+
 /// `to.copy_from_slice(x)` for the few numbers of one sample, as [`push_few`] does.
 #[inline(always)]
 pub(crate) fn copy_few(to: &mut [f64], x: &[f64]) {
@@ -727,27 +749,12 @@ pub(crate) fn copy_few(to: &mut [f64], x: &[f64]) {
         let (to, x): (&mut [f64; N], &[f64; N]) = (to.try_into().expect("N is the length"), x.try_into().expect("N is the length"));
         *to = *x;
     }
-    match x.len() {
-        1 => fixed::<1>(to, x),
-        2 => fixed::<2>(to, x),
-        3 => fixed::<3>(to, x),
-        4 => fixed::<4>(to, x),
-        5 => fixed::<5>(to, x),
-        6 => fixed::<6>(to, x),
-        7 => fixed::<7>(to, x),
-        8 => fixed::<8>(to, x),
-        9 => fixed::<9>(to, x),
-        10 => fixed::<10>(to, x),
-        11 => fixed::<11>(to, x),
-        12 => fixed::<12>(to, x),
-        13 => fixed::<13>(to, x),
-        _ => to.copy_from_slice(x),
-    }
+    by_few!(x.len(), fixed(to, x), to.copy_from_slice(x))
 }
 
-/// `v.extend_from_slice(x)` for the few numbers of one sample: up to eight as a copy of a
-/// size known at compile time, which the compiler writes as moves (a call into memcpy, for
-/// three numbers, costs more than the copy).
+/// `v.extend_from_slice(x)` for the few numbers of one sample: up to 13 as a copy of a size
+/// known at compile time, which the compiler writes as moves (a call into memcpy, for three
+/// numbers, costs more than the copy).
 #[inline(always)]
 pub(crate) fn push_few(v: &mut Vec<f64>, x: &[f64]) {
     #[inline(always)]
@@ -755,17 +762,7 @@ pub(crate) fn push_few(v: &mut Vec<f64>, x: &[f64]) {
         let x: &[f64; N] = x.try_into().expect("N is the length");
         v.extend_from_slice(x);
     }
-    match x.len() {
-        1 => fixed::<1>(v, x),
-        2 => fixed::<2>(v, x),
-        3 => fixed::<3>(v, x),
-        4 => fixed::<4>(v, x),
-        5 => fixed::<5>(v, x),
-        6 => fixed::<6>(v, x),
-        7 => fixed::<7>(v, x),
-        8 => fixed::<8>(v, x),
-        _ => v.extend_from_slice(x),
-    }
+    by_few!(x.len(), fixed(v, x), v.extend_from_slice(x))
 }
 
 /// Append one sample: state, held torque, reference, and the plant's `q̈` and (to `terms`,
