@@ -99,7 +99,8 @@ fn the_base_gravity_of_poses_is_the_gravity_rneas() {
         for _ in 0..5 {
             let q = rng.q(m);
             let g0 = V3::from(base_pose(&q).rotation().transpose() * m.gravity);
-            let got = crate::algo::kinematics::base_gravity(m, &mut data, &g0, &q[7..]);
+            crate::joint::placements_t(&m.joints, &q[7..], &mut data.xf);
+            let got = crate::algo::kinematics::base_gravity(m, &data.xf, &mut data.net, &g0);
             let want = crate::gravity(m, &mut data, &q).unwrap();
             assert!(close(&got, &want[..6], 1e-12), "{}: {got:?} vs {:?}", m.name, &want[..6]);
         }

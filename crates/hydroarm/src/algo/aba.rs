@@ -17,6 +17,10 @@ use crate::spatial::{fma, Pose, Sym3, Sym6, Vec3, Vec6, S6, V3};
 /// `fext(i)` the external wrench on body `i`. Fills `data.xf, v, g, current, vr, drag, c,
 /// yaba, pa, u, d_inv, uu, a, qdd`.
 ///
+/// `placed`: `data.xf` holds `q`'s placements already ([`placements_t`] has run at this `q`,
+/// one state: a simulation's tick places the joints once for its station keeping and its
+/// sample); a batch places each joint in its turn either way.
+///
 /// `armature[i]`, when given, is an inertia acting on `q̈_i` alone — an actuator's reflected
 /// rotor inertia `G² J_m` — added to the diagonal of the joint-space inertia, `(D' + diag(armature)) q̈`;
 /// in the recursion it adds to `D_i` (Featherstone 2008, §7.3 and §9.6).
@@ -30,6 +34,7 @@ pub(crate) fn aba_t<T: Real, C: Coeffs<T>>(
     tau: &[T],
     fext: impl Fn(usize) -> Option<S6<T>>,
     armature: Option<&[f64]>,
+    placed: bool,
 ) {
     let model = coeffs.model();
     let n = model.dof();
@@ -45,7 +50,9 @@ pub(crate) fn aba_t<T: Real, C: Coeffs<T>>(
     let v0 = data.base_v;
     let (mut v, mut g, mut u) = (v0, g0, u0);
     // X_i = X_J(q_i), every joint's
-    placements_t(&model.joints, q, &mut data.xf);
+    if !placed {
+        placements_t(&model.joints, q, &mut data.xf);
+    }
     // the vehicle: I^A_0 = I_0 ;  p^A_0 = p_0(v_0) - f_thrust  (it needs no placement: here it
     // runs while the placements' sines and cosines are still in flight)
     let (mut ia0, mut pa0) = match &model.vehicle {
@@ -261,23 +268,43 @@ pub(crate) fn aba_unchecked(
     if model.floating() {
         data.base_f = from_free_flyer(&tau[..6]);
     }
-    aba_split(model, data, q, qd, tau, fext, armature);
+    aba_split(model, data, q, qd, tau, fext, armature, false);
 }
 
 /// [`aba_unchecked`] on a floating model whose base pose is given (a simulation's chart):
-/// `q` holds the joints' positions only, `qd` and `tau` are whole (`nv`).
-pub(crate) fn aba_floating_at(model: &Model, data: &mut Data, base: Pose, q: &[f64], qd: &[f64], tau: &[f64], armature: Option<&[f64]>) {
+/// `q` holds the joints' positions only, `qd` and `tau` are whole (`nv`); `placed` as in
+/// [`aba_t`] (the joints placed by [`place_joints`] at this `q`).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn aba_floating_at(
+    model: &Model,
+    data: &mut Data,
+    base: Pose,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    armature: Option<&[f64]>,
+    placed: bool,
+) {
     place_base(model, data, base, Some(qd), None);
     data.base_f = from_free_flyer(&tau[..6]);
-    aba_split(model, data, q, &qd[6..], tau, None, armature);
+    aba_split(model, data, q, &qd[6..], tau, None, armature, placed);
+}
+
+crate::simd::dispatch::one_state_tiers! {
+    /// Every joint's placement at the joints' positions `q` into `data.xf`, at the tier the
+    /// one-state ABA runs (so that an ABA told `placed` finds the same bits it would compute).
+    fn place_joints = place_plain | place_avx2 | place_avx512(model: &Model, data: &mut Data, q: &[f64]) {
+        placements_t(&model.joints, q, &mut data.xf);
+    }
 }
 
 crate::simd::dispatch::one_state_tiers! {
     /// The recursion for one state, once the base's state is in `data`: `q` and `qd` the
     /// joints' entries; [`aba_t`] at the CPU's tier.
-    fn aba_split = aba_plain | aba_avx2 | aba_avx512(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], tau: &[f64], fext: Option<&[Vec6]>, armature: Option<&[f64]>) {
+    fn aba_split = aba_plain | aba_avx2 | aba_avx512(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], tau: &[f64], fext: Option<&[Vec6]>, armature: Option<&[f64]>, placed: bool) {
         let fext = |i: usize| fext.map(|fe| S6::from(&fe[i]));
-        aba_t(model, data, q, qd, tau, fext, armature);
+        aba_t(model, data, q, qd, tau, fext, armature, placed);
     }
 }
 
@@ -379,9 +406,9 @@ mod tests {
                     }
                     match tier {
                         // SAFETY: the CPU runs the tier (asked below)
-                        OneState::Avx512 => unsafe { aba_avx512(&m, &mut data, qj, qdj, &x, None, Some(&armature)) },
-                        OneState::Avx2 => unsafe { aba_avx2(&m, &mut data, qj, qdj, &x, None, Some(&armature)) },
-                        OneState::Base => aba_plain(&m, &mut data, qj, qdj, &x, None, Some(&armature)),
+                        OneState::Avx512 => unsafe { aba_avx512(&m, &mut data, qj, qdj, &x, None, Some(&armature), false) },
+                        OneState::Avx2 => unsafe { aba_avx2(&m, &mut data, qj, qdj, &x, None, Some(&armature), false) },
+                        OneState::Base => aba_plain(&m, &mut data, qj, qdj, &x, None, Some(&armature), false),
                     }
                     let (qj, qdj, qddj) = split_base(&m, &mut data, &q, Some(&qd), Some(&x));
                     match tier {

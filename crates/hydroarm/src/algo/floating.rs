@@ -92,6 +92,7 @@ pub(crate) fn split_base<'a>(
 /// [`split_base`] from the base's pose itself (a simulation's chart holds it as a rotation
 /// matrix, so it need not go through a quaternion): `data`'s base state, with gravity and the
 /// current in the base's axes. `v` and `a` are the base's six entries or more.
+#[inline(always)]
 pub(crate) fn place_base(model: &Model, data: &mut Data, x: Pose, v: Option<&[f64]>, a: Option<&[f64]>) {
     let r = x.r;
     data.base_pose = x;

@@ -6,7 +6,7 @@ use super::floating::split_base;
 use super::rnea::check_q;
 use super::Data;
 use crate::error::Result;
-use crate::joint::placements_t;
+use crate::joint::{placements_t, Xf};
 use crate::model::Model;
 use crate::spatial::{Pose, S6, V3};
 
@@ -37,9 +37,10 @@ fn compose_poses(model: &Model, data: &mut Data, base: Option<&Pose>) {
 
 /// The weight and buoyancy of the whole system as the wrench on a floating base: the base's
 /// six entries of `G(q)`, `[force; moment]` in its frame about its origin, without size
-/// checks, from gravity in the base's axes `g₀` and the joints' positions `qj`. With
-/// `(m_i, h_i)` each body's net (weight less buoyancy) mass and first moment in its own frame
-/// and `(R_i, p_i)` its placement in its parent:
+/// checks, from gravity in the base's axes `g₀` and the joints' placements `xf` (of one
+/// state, [`placements_t`]'s at the joints' positions). With `(m_i, h_i)` each body's net
+/// (weight less buoyancy) mass and first moment in its own frame and `(R_i, p_i)` its
+/// placement in its parent:
 ///
 /// ```text
 /// τ₀ = [-M g₀;  g₀ × H],   (M, H) the subtree of the base, where a subtree at body i has
@@ -47,40 +48,23 @@ fn compose_poses(model: &Model, data: &mut Data, base: Option<&Pose>) {
 /// ```
 ///
 /// one backward pass of a scalar and a 3-vector where RNEA takes two passes of wrenches (the
-/// vehicle's station keeping takes it at every tick). Fills `data.xf` and `data.net`.
-pub(crate) fn base_gravity(model: &Model, data: &mut Data, g0: &V3<f64>, qj: &[f64]) -> [f64; 6] {
-    #[cfg(target_arch = "x86_64")]
-    if crate::simd::dispatch::has_avx2_fma() {
-        // SAFETY: the CPU runs AVX2 and FMA.
-        return unsafe { base_gravity_avx2(model, data, g0, qj) };
-    }
-    base_gravity_t(model, data, g0, qj)
-}
-
-/// [`base_gravity`] compiled with AVX2 (the joints' sines and cosines, four at a time, in
-/// vector instructions).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn base_gravity_avx2(model: &Model, data: &mut Data, g0: &V3<f64>, qj: &[f64]) -> [f64; 6] {
-    base_gravity_t(model, data, g0, qj)
-}
-
+/// vehicle's station keeping takes it at every tick, from the placements its tick's ABA
+/// takes too). `net` is its workspace (`Data::net`).
 #[inline(always)]
-fn base_gravity_t(model: &Model, data: &mut Data, g0: &V3<f64>, qj: &[f64]) -> [f64; 6] {
+pub(crate) fn base_gravity(model: &Model, xf: &[Xf<f64>], net: &mut [(f64, V3<f64>)], g0: &V3<f64>) -> [f64; 6] {
     let vehicle = model.vehicle.as_ref().expect("a floating model");
-    placements_t(&model.joints, qj, &mut data.xf);
-    for (net, body) in data.net.iter_mut().zip(&model.bodies) {
-        *net = (body.net.0, V3::from(body.net.1));
+    for (n, body) in net.iter_mut().zip(&model.bodies) {
+        *n = (body.net.0, V3::from(body.net.1));
     }
     let (m0, h0) = vehicle.body.net;
     let (mut m, mut h) = (m0, V3::from(h0));
     for i in (0..model.dof()).rev() {
-        let (mi, hi) = data.net[i];
-        let x = model.joints[i].pose_t(&data.xf[i]);
+        let (mi, hi) = net[i];
+        let x = model.joints[i].pose_t(&xf[i]);
         let moved = x.r.mul(&hi) + x.p.scale(mi);
         match model.parents[i] {
             Some(p) => {
-                let (mp, hp) = &mut data.net[p];
+                let (mp, hp) = &mut net[p];
                 *mp += mi;
                 *hp += moved;
             }

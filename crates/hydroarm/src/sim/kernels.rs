@@ -77,7 +77,7 @@ impl LaneKernels<F64x2> {
 type Lanes2 = LaneCoeffs<F64x2>;
 
 fn aba_w2(c: &Lanes2, d: &mut Data<F64x2>, q: &[F64x2], qd: &[F64x2], tau: &[F64x2], armature: Option<&[f64]>) {
-    aba_t(c, d, q, qd, tau, |_| None, armature)
+    aba_t(c, d, q, qd, tau, |_| None, armature, false)
 }
 
 fn rnea_w2(c: &Lanes2, d: &mut Data<F64x2>, q: &[F64x2], qd: &[F64x2], qdd: &[F64x2], terms: Terms) {
@@ -91,7 +91,7 @@ macro_rules! lane_kernels {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
         unsafe fn $aba(c: &LaneCoeffs<$t>, d: &mut Data<$t>, q: &[$t], qd: &[$t], tau: &[$t], armature: Option<&[f64]>) {
-            aba_t(c, d, q, qd, tau, |_| None, armature)
+            aba_t(c, d, q, qd, tau, |_| None, armature, false)
         }
 
         #[cfg(target_arch = "x86_64")]

@@ -35,12 +35,13 @@ use super::reference::SampleRefs;
 use super::kernels::Kernels;
 use super::integrate::{Dopri5, Rhs, Rk4};
 use super::{push_few, Actuator, Breakdown, Integrator, Simulation, Trajectory};
-use crate::algo::aba::aba_floating_at;
+use crate::algo::aba::{aba_floating_at, place_joints};
 use crate::algo::floating::quaternion_rotation;
 use crate::algo::kinematics::base_gravity;
 use crate::algo::rnea::rnea_unchecked;
 use crate::algo::{Data, Terms, TERM_NAMES};
 use crate::error::{Error, Result};
+use crate::joint::Xf;
 use crate::model::{Model, Thruster};
 use crate::spatial::{Pose, Vec3, M3, V3};
 
@@ -375,6 +376,9 @@ struct Plant<'a> {
     chart: Chart,
     q: Vec<f64>,
     tau: Vec<f64>,
+    /// `data.xf` holds the placements of the next evaluation's joints (the tick's, which
+    /// [`place_joints`] computed once for its station keeping and its sample).
+    placed: bool,
 }
 
 impl Plant<'_> {
@@ -415,7 +419,8 @@ impl Rhs for Plant<'_> {
         for i in 0..n {
             self.tau[6 + i] = self.u[i] - self.actuators[i].friction(v[6 + i]);
         }
-        aba_floating_at(self.model, &mut self.data, base, &y[6..6 + n], v, &self.tau, Some(&self.armature));
+        let placed = std::mem::take(&mut self.placed);
+        aba_floating_at(self.model, &mut self.data, base, &y[6..6 + n], v, &self.tau, Some(&self.armature), placed);
         // δṗ = R v_lin ;  θ̇ = J_r(θ)⁻¹ ω ;  q̇_j = v_j ;  v̇ = ABA ;  ḟ = (f_cmd - f) / T
         let dp = self.data.base_pose.r.mul(&V3([v[0], v[1], v[2]]));
         let dth = jr_inv_mul(&V3([y[3], y[4], y[5]]), &V3([v[3], v[4], v[5]]));
@@ -493,7 +498,17 @@ impl VehicleController<'_> {
     /// rotation of `q`'s quaternion.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn command(&mut self, model: &Model, q: &[f64], r: &M3<f64>, v: &[f64], reference: (&[f64], &[f64], &[f64]), period: f64, out: &mut [f64; 6]) {
+    fn command(
+        &mut self,
+        model: &Model,
+        q: &[f64],
+        r: &M3<f64>,
+        xf: &[Xf<f64>],
+        v: &[f64],
+        reference: (&[f64], &[f64], &[f64]),
+        period: f64,
+        out: &mut [f64; 6],
+    ) {
         let e = self.error(q, r);
         self.last_error = e;
         for (i, ek) in self.integral.iter_mut().zip(&e) {
@@ -511,7 +526,7 @@ impl VehicleController<'_> {
             rnea_unchecked(model, &mut self.data, qf, vf, af, None, Terms::ALL);
             std::array::from_fn(|k| self.data.tau[k])
         } else {
-            base_gravity(model, &mut self.data, &r.tr_mul(&model.gravity.into()), &q[7..])
+            base_gravity(model, xf, &mut self.data.net, &r.tr_mul(&model.gravity.into()))
         };
         let c = self.control;
         for (k, o) in out.iter_mut().enumerate() {
@@ -595,6 +610,7 @@ fn simulate_vehicle_t(
         chart: Chart::at(Vec3::zeros(), [0.0, 0.0, 0.0, 1.0]),
         q: vec![0.0; 7 + n],
         tau: vec![0.0; nv],
+        placed: false,
     };
     let dim = 12 + 2 * n + if lag { mt } else { 0 };
     let mut y = vec![0.0; dim];
@@ -648,8 +664,12 @@ fn simulate_vehicle_t(
         for i in 0..n {
             plant.u[i] = sim.actuators[i].limit(demand[i], v[6 + i]);
         }
+        // the joints placed once at the tick's q: the station keeping's weight and buoyancy
+        // and the sample's ABA (the next evaluation, at the same q) take them
+        place_joints(model, &mut plant.data, &q[7..]);
+        plant.placed = true;
         // (the chart is centred on the tick's pose: its rotation is `q`'s)
-        vc.command(model, &q, &plant.chart.rot, &v, (tick.q, tick.qd, tick.qdd), period, &mut wrench);
+        vc.command(model, &q, &plant.chart.rot, &plant.data.xf, &v, (tick.q, tick.qd, tick.qdd), period, &mut wrench);
         if mt > 0 {
             alloc.allocate(&wrench, &mut plant.cmd);
         } else {
@@ -763,11 +783,17 @@ fn record(
     push_few(&mut out.qdd_ref, qddr);
     push_few(&mut vout.pose, &q[..7]);
     push_few(&mut vout.velocity, &v[..6]);
+    // (by reference: a copy of the six numbers, two overlapping 32-byte moves, read back at
+    // once by the push stalls on store forwarding)
+    let computed;
     let error = match error {
-        Some(e) => *e,
-        None => vc.error(q, &plant.data.base_pose.r),
+        Some(e) => e,
+        None => {
+            computed = vc.error(q, &plant.data.base_pose.r);
+            &computed
+        }
     };
-    push_few(&mut vout.error, &error);
+    push_few(&mut vout.error, error);
     push_few(&mut vout.demand, demand);
     push_few(&mut vout.delivered, &plant.tau[..6]);
     if !plant.thrusters.is_empty() {
