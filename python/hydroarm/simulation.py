@@ -16,8 +16,10 @@ A run is described by the same fields as the model file's ``[simulation]`` table
 
 from __future__ import annotations
 
+import copy
 import csv
 import dataclasses
+import functools
 import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -220,12 +222,20 @@ def _as_spec(x: Any, what: str) -> dict | None:
 
 
 def model_spec(arm) -> dict:
-    """The ``[simulation]`` table of the arm's model file (``{}`` if it has none)."""
+    """The ``[simulation]`` table of the arm's model file (``{}`` if it has none): a fresh
+    copy, the caller's to change."""
     if not arm.source:
         return {}
-    from ._toml import document
+    return copy.deepcopy(_simulation_table(arm.source, arm.file))
 
-    return document(arm).get("simulation", {})
+
+@functools.lru_cache(maxsize=32)
+def _simulation_table(source: str, file: str | None) -> dict:
+    """The ``[simulation]`` table of a model file's text, parsed once per text (the whole
+    file's parse costs about a third of a millisecond, a tenth of a short run)."""
+    from ._toml import loads
+
+    return loads(source, file).get("simulation", {})
 
 
 #: The vehicle's series in a CSV: field → its columns' axis names (``vehicle.pose.qw``).

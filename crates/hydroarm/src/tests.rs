@@ -609,7 +609,7 @@ fn dh_steps_equal_the_general_placement() {
 /// Each row of the lanes' breakdown ([`torque_terms_rows`]) against one state's, on `rows`
 /// random states of `arm`.
 pub(crate) fn check_breakdown_rows(arm: &Model, rng: &mut Lcg, rows: usize, q: impl Fn(&mut Lcg) -> Vec<f64>) {
-    use crate::algo::terms::{torque_terms_rows, Given, TermsWork};
+    use crate::algo::terms::{torque_terms_rows, Given, TermsOut, TermsWork};
     let nv = arm.nv();
     let states: Vec<[Vec<f64>; 3]> = (0..rows).map(|_| [q(rng), rng.vec(nv, 1.5), rng.vec(nv, 3.0)]).collect();
     let flat = |j: usize| states.iter().flat_map(|s| s[j].clone()).collect::<Vec<f64>>();
@@ -639,15 +639,23 @@ pub(crate) fn check_breakdown_rows(arm: &Model, rng: &mut Lcg, rows: usize, q: i
         let mut work = if lanes == "two" { TermsWork::two_lanes(arm) } else { TermsWork::new(arm) };
         let lanes = format!("{lanes} lanes{}", if with_plant { ", the plant's drag and base given" } else { "" });
         let given = if with_plant { given } else { Given::default() };
-        for joints_only in [false, true] {
-            let mut out = vec![f64::NAN; rows * 7 * nv];
-            torque_terms_rows(arm, &mut work, &q, &qd, &qdd, &given, joints_only, &mut out);
-            for (r, want) in want.iter().enumerate() {
-                for (k, part) in want.parts.iter().enumerate() {
-                    let got = &out[(r * 7 + k) * nv..(r * 7 + k + 1) * nv];
-                    let from = if joints_only { nv - n } else { 0 };
-                    assert!(close(&got[from..], &part[from..], 1e-12), "{lanes}, row {r}, part {k}: {got:?} vs {part:?}");
-                }
+        // whole rows
+        let mut out = vec![f64::NAN; rows * 7 * nv];
+        torque_terms_rows(arm, &mut work, &q, &qd, &qdd, &given, TermsOut::Rows(&mut out));
+        for (r, want) in want.iter().enumerate() {
+            for (k, part) in want.parts.iter().enumerate() {
+                let got = &out[(r * 7 + k) * nv..(r * 7 + k + 1) * nv];
+                assert!(close(got, part, 1e-12), "{lanes}, row {r}, part {k}: {got:?} vs {part:?}");
+            }
+        }
+        // the joints' entries appended to each part's series, after what they held
+        let mut series: Vec<Vec<f64>> = (0..7).map(|k| vec![k as f64]).collect();
+        torque_terms_rows(arm, &mut work, &q, &qd, &qdd, &given, TermsOut::Joints(&mut series));
+        for (k, series) in series.iter().enumerate() {
+            assert_eq!((series.len(), series[0]), (1 + rows * n, k as f64), "{lanes}, part {k}");
+            for (r, got) in series[1..].chunks(n).enumerate() {
+                let part = &want[r].parts[k][nv - n..];
+                assert!(close(got, part, 1e-12), "{lanes}, row {r}, part {k}'s joints: {got:?} vs {part:?}");
             }
         }
         // a run's breakdown (sample by sample, in lane order, flushed at each full block and

@@ -271,24 +271,26 @@ pub(crate) fn aba_unchecked(
     aba_split(model, data, q, qd, tau, fext, armature, false);
 }
 
-/// [`aba_unchecked`] on a floating model whose base pose is given (a simulation's chart):
-/// `q` holds the joints' positions only, `qd` and `tau` are whole (`nv`); `placed` as in
-/// [`aba_t`] (the joints placed by [`place_joints`] at this `q`).
+/// [`aba_unchecked`] on a floating model whose base pose and velocity are given (a
+/// simulation's chart and state): `base_v` the base's six entries of `v`, `q` and `qd` the
+/// joints' entries, `tau` whole (`nv`); `placed` as in [`aba_t`] (the joints placed by
+/// [`place_joints`] at this `q`).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(crate) fn aba_floating_at(
     model: &Model,
     data: &mut Data,
     base: Pose,
+    base_v: &[f64; 6],
     q: &[f64],
     qd: &[f64],
     tau: &[f64],
     armature: Option<&[f64]>,
     placed: bool,
 ) {
-    place_base(model, data, base, Some(qd), None);
+    place_base(model, data, base, Some(base_v), None);
     data.base_f = from_free_flyer(&tau[..6]);
-    aba_split(model, data, q, &qd[6..], tau, None, armature, placed);
+    aba_split(model, data, q, qd, tau, None, armature, placed);
 }
 
 crate::simd::dispatch::one_state_tiers! {

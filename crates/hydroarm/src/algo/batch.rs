@@ -292,7 +292,7 @@ pub fn rnea_batch(
 /// rayon. Each row is checked as the one-state call checks it; an error names the row
 /// (`q[k]`).
 pub fn torque_terms_batch(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) -> Result<()> {
-    use super::terms::{torque_terms_rows, Given, TermsWork};
+    use super::terms::{torque_terms_rows, Given, TermsOut, TermsWork};
     let (nq, nv) = (model.nq(), model.nv());
     let m = super::TERM_NAMES.len() * nv;
     let rows = check_rows(&[("q", q, nq), ("qd", qd, nv), ("qdd", qdd, nv)], out, m)?;
@@ -302,7 +302,7 @@ pub fn torque_terms_batch(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], out
     }
     blocks(rows, m, out, || TermsWork::new(model), |work, b, block, out| {
         let (r0, r1) = (b * block, b * block + out.len() / m);
-        torque_terms_rows(model, work, &q[r0 * nq..r1 * nq], &qd[r0 * nv..r1 * nv], &qdd[r0 * nv..r1 * nv], &Given::default(), false, out);
+        torque_terms_rows(model, work, &q[r0 * nq..r1 * nq], &qd[r0 * nv..r1 * nv], &qdd[r0 * nv..r1 * nv], &Given::default(), TermsOut::Rows(out));
         Ok(())
     })
 }

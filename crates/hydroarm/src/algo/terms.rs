@@ -49,8 +49,8 @@ crate::simd::dispatch::one_state_tiers! {
 /// family 6 model 167).
 ///
 /// `given` brings what a simulation's plant has just computed at each row's `(q, q̇)`, for
-/// the breakdown to take instead of computing it again; with `joints_only` each row's
-/// base entries are left as they were (a simulation records the joints' alone).
+/// the breakdown to take instead of computing it again; `out` takes whole rows, or each
+/// part's joints' entries alone ([`TermsOut`]).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn torque_terms_rows(
     model: &Model,
@@ -59,16 +59,25 @@ pub(crate) fn torque_terms_rows(
     qd: &[f64],
     qdd: &[f64],
     given: &Given<'_>,
-    joints_only: bool,
-    out: &mut [f64],
+    out: TermsOut<'_>,
 ) {
     #[cfg(target_arch = "x86_64")]
     if work.four {
         // SAFETY: the CPU runs AVX2 and FMA (`TermsWork::new` asked).
-        return unsafe { terms_rows_w4(model, work, q, qd, qdd, given, joints_only, out) };
+        return unsafe { terms_rows_w4(model, work, q, qd, qdd, given, out) };
     }
     let w2 = work.w2.get_or_insert_with(|| Data::new(model));
-    terms_rows(model, w2, &mut work.one, &mut work.lanes2, q, qd, qdd, given, joints_only, out);
+    terms_rows(model, w2, &mut work.one, &mut work.lanes2, q, qd, qdd, given, out);
+}
+
+/// Where [`torque_terms_rows`] writes.
+pub(crate) enum TermsOut<'a> {
+    /// `rows × 7 nv`: each row its parts, part by part, as [`torque_terms_into`] writes one.
+    Rows(&'a mut [f64]),
+    /// Each part's joints' entries appended to its series (`[TERM_NAMES.len()]` or more),
+    /// row after row, straight from the lanes: a simulation records the joints' alone (a
+    /// floating base's entries are not computed).
+    Joints(&'a mut [Vec<f64>]),
 }
 
 /// What [`torque_terms_rows`] may be given of each row, as `Data` holds it after an ABA or
@@ -92,11 +101,10 @@ unsafe fn terms_rows_w4(
     qd: &[f64],
     qdd: &[f64],
     given: &Given<'_>,
-    joints_only: bool,
-    out: &mut [f64],
+    out: TermsOut<'_>,
 ) {
     let w4 = work.w4.get_or_insert_with(|| Data::new(model));
-    terms_rows(model, w4, &mut work.one, &mut work.lanes4, q, qd, qdd, given, joints_only, out);
+    terms_rows(model, w4, &mut work.one, &mut work.lanes4, q, qd, qdd, given, out);
 }
 
 /// The workspaces of [`torque_terms_rows`]: its recursion's at the width it runs (made at
@@ -138,14 +146,14 @@ fn terms_rows<T: Real>(
     qd: &[f64],
     qdd: &[f64],
     given: &Given<'_>,
-    joints_only: bool,
-    out: &mut [f64],
+    mut out: TermsOut<'_>,
 ) {
     let (nq, nv, n) = (model.nq(), model.nv(), model.dof());
     let drag = given.drag;
     let off = nv - n;
     let m = TERM_NAMES.len() * nv;
-    let rows = out.len() / m;
+    let rows = q.len() / nq;
+    let joints_only = matches!(out, TermsOut::Joints(_));
     let w = T::LANES;
     lanes.clear();
     lanes.resize(nq + 2 * nv + m, T::zero());
@@ -194,10 +202,23 @@ fn terms_rows<T: Real>(
             }
         }
         terms_parts(model, data, lqd, lqdd, !joints_only, lout);
-        for k in 0..w.min(rows - r0) {
-            let o = &mut out[(r0 + k) * m..(r0 + k + 1) * m];
-            for (o, l) in o.iter_mut().zip(lout.iter()) {
-                *o = l.lane(k);
+        let filled = w.min(rows - r0);
+        match &mut out {
+            TermsOut::Rows(out) => {
+                for k in 0..filled {
+                    let o = &mut out[(r0 + k) * m..(r0 + k + 1) * m];
+                    for (o, l) in o.iter_mut().zip(lout.iter()) {
+                        *o = l.lane(k);
+                    }
+                }
+            }
+            TermsOut::Joints(series) => {
+                for (series, part) in series.iter_mut().zip(lout.chunks_exact(nv)) {
+                    let part = &part[off..];
+                    for k in 0..filled {
+                        series.extend(part.iter().map(|l| l.lane(k)));
+                    }
+                }
             }
         }
     }

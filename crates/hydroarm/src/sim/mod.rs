@@ -41,7 +41,7 @@ pub use batch::{simulate_many, summarise_many, RunSummary, SUMMARY_NAMES};
 pub use vehicle::{Allocation, VehicleControl, VehicleMode, VehicleTrajectory};
 
 use crate::algo::coeffs::Coeffs;
-use crate::algo::terms::{torque_terms_rows, Given, TermsWork};
+use crate::algo::terms::{torque_terms_rows, Given, TermsOut, TermsWork};
 use crate::algo::TERM_NAMES;
 use crate::error::{Error, Result};
 use crate::algo::Data;
@@ -622,7 +622,7 @@ fn diverged(model: &Model, t: f64, y: &[f64]) -> Error {
 /// plant's ABA leaves at the sample and the breakdown needs as it is — the bodies' drag, a
 /// floating base's state in its axes — it takes from the plant.
 pub(crate) struct Breakdown {
-    /// The block's states (full: a floating base's entries first), their count, its parts.
+    /// The block's states (full: a floating base's entries first) and their count.
     q: Vec<f64>,
     qd: Vec<f64>,
     qdd: Vec<f64>,
@@ -632,7 +632,6 @@ pub(crate) struct Breakdown {
     drag: Vec<f64>,
     base: Vec<f64>,
     given: bool,
-    parts: Vec<f64>,
     work: TermsWork,
 }
 
@@ -655,7 +654,6 @@ impl Breakdown {
             drag: vec![0.0; BREAKDOWN_ROWS * 6 * model.dof()],
             base: vec![0.0; if model.floating() { BREAKDOWN_ROWS * 12 } else { 0 }],
             given: true,
-            parts: vec![0.0; BREAKDOWN_ROWS * TERM_NAMES.len() * nv],
             work,
         }
     }
@@ -664,6 +662,7 @@ impl Breakdown {
     /// evaluated its ABA at that `(q, v)`, the plant's workspace `plant` (its drag and base
     /// state are taken from it); a full block's breakdown goes into `terms` (the joints'
     /// entries of each part, [`TERM_NAMES`]' order).
+    #[inline(always)]
     pub(crate) fn push(&mut self, model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], plant: Option<&Data>, terms: &mut [Vec<f64>]) {
         let (nq, nv, n, r) = (q.len(), qd.len(), model.dof(), self.rows);
         copy_few(&mut self.q[r * nq..(r + 1) * nq], q);
@@ -699,8 +698,6 @@ impl Breakdown {
         if r == 0 {
             return;
         }
-        let m = TERM_NAMES.len() * nv;
-        let parts = &mut self.parts[..r * m];
         let given = match self.given {
             true => Given {
                 drag: model.fluid.is_some().then(|| &self.drag[..r * 6 * n]),
@@ -708,12 +705,8 @@ impl Breakdown {
             },
             false => Given::default(),
         };
-        torque_terms_rows(model, &mut self.work, &self.q[..r * nq], &self.qd[..r * nv], &self.qdd[..r * nv], &given, true, parts);
-        for row in parts.chunks_exact(m) {
-            for (k, p) in row.chunks_exact(nv).enumerate() {
-                push_few(&mut terms[k], &p[nv - n..]);
-            }
-        }
+        let (q, qd, qdd) = (&self.q[..r * nq], &self.qd[..r * nv], &self.qdd[..r * nv]);
+        torque_terms_rows(model, &mut self.work, q, qd, qdd, &given, TermsOut::Joints(&mut terms[..TERM_NAMES.len()]));
         self.rows = 0;
         self.given = true;
     }
