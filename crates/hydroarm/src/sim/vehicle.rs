@@ -311,11 +311,7 @@ impl Chart {
     /// (the tick's own evaluation, once recentred), the rotation the centre's.
     #[inline(always)]
     fn base(&self, y: &[f64], centre: bool) -> Pose {
-        // ξ read one number at a time: an integrator's stage has just stored `y` entry by
-        // entry, and a wider load of stores still in flight waits for them to retire (store
-        // forwarding fails; the compiler would pair the loads)
-        // SAFETY: each pointer is of a valid, aligned `f64` of `y`.
-        let xi: [f64; 6] = std::array::from_fn(|k| unsafe { std::ptr::read_volatile(&y[k]) });
+        let xi: [f64; 6] = std::array::from_fn(|k| y[k]);
         let r = if centre { self.rot } else { self.rot.matmul(&rot_exp(&Vec3::new(xi[3], xi[4], xi[5]))) };
         Pose { r, p: V3([self.p[0] + xi[0], self.p[1] + xi[1], self.p[2] + xi[2]]) }
     }
@@ -435,9 +431,7 @@ impl Rhs for Plant<'_> {
         for i in 0..n {
             self.tau[6 + i] = self.u[i] - self.actuators[i].friction(v[6 + i]);
         }
-        // the base's velocity read entry by entry, as ξ is (`Chart::base`)
-        // SAFETY: each pointer is of a valid, aligned `f64` of `v`.
-        let vb: [f64; 6] = std::array::from_fn(|k| unsafe { std::ptr::read_volatile(&v[k]) });
+        let vb: [f64; 6] = std::array::from_fn(|k| v[k]);
         let placed = std::mem::take(&mut self.placed);
         aba_floating_at(self.model, &mut self.data, base, &vb, &y[6..6 + n], &v[6..], &self.tau, Some(&self.armature), placed);
         // δṗ = R v_lin ;  θ̇ = J_r(θ)⁻¹ ω ;  q̇_j = v_j ;  v̇ = ABA ;  ḟ = (f_cmd - f) / T
