@@ -132,8 +132,17 @@ fn simulate<'py>(py: Python<'py>, arm: &Arm, spec: &Bound<'py, PyAny>, progress:
     let mut failure: Option<PyErr> = None;
     let result = py.allow_threads(|| {
         // about a hundred times a run: Ctrl-C (a pending KeyboardInterrupt) stops it, as does
-        // an exception from the caller's callback
+        // an exception from the caller's callback. Without a callback, signals are checked at
+        // most every SIGNALS_EVERY: taking the GIL costs microseconds, a hundred times half a
+        // millisecond of a 27 ms run
+        let mut checked = std::time::Instant::now();
         let mut report = |fraction: f64| -> bool {
+            if progress.is_none() {
+                if checked.elapsed() < SIGNALS_EVERY {
+                    return true;
+                }
+                checked = std::time::Instant::now();
+            }
             Python::with_gil(|py| {
                 let called = match py.check_signals() {
                     Err(e) => Err(e),
@@ -158,6 +167,9 @@ fn simulate<'py>(py: Python<'py>, arm: &Arm, spec: &Bound<'py, PyAny>, progress:
     }
     run_dict(py, result.map_err(to_py)?, &sim)
 }
+
+/// How often a run without a progress callback looks for Ctrl-C.
+const SIGNALS_EVERY: std::time::Duration = std::time::Duration::from_millis(50);
 
 /// A run's dict: its series ([`trajectory_dict`]) and the gains and period it ran with.
 fn run_dict<'py>(py: Python<'py>, r: Trajectory, sim: &Simulation) -> PyResult<Bound<'py, PyDict>> {
