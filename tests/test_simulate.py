@@ -191,6 +191,36 @@ def test_progress_is_reported_and_can_stop_the_run(arm):
         ha.simulate(arm, duration=1.0, progress=stop)
 
 
+def test_ctrl_c_stops_a_run_without_a_callback():
+    """Without a progress callback the run still looks for Ctrl-C (at most every 50 ms): a
+    SIGINT stops a run of about a minute (stiff drives under Dormand–Prince) at once."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    code = (
+        "import hydroarm as ha\n"
+        "arm = ha.load('lin2010')\n"
+        "print('started', flush=True)\n"
+        "ha.simulate(arm, duration=20.0, dt=0.01, controller={'kind': 'pd_feedforward', 'rate': 100.0},\n"
+        "            integrator='dopri5', rtol=1e-6, atol=1e-8, actuator={'viscous': 1e3}, record_terms=False)\n"
+        "print('finished', flush=True)\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "started"
+        time.sleep(1.0)  # well inside the run
+        t0 = time.monotonic()
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+        elapsed = time.monotonic() - t0
+    finally:
+        proc.kill()
+    assert "finished" not in out and "KeyboardInterrupt" in err, err[-500:]
+    assert elapsed < 10, f"stopped {elapsed:.1f} s after the signal"
+
+
 def test_csv_round_trips(arm, tmp_path):
     run = ha.simulate(arm, duration=0.5)
     run.to_csv(tmp_path / "run.csv")
