@@ -508,7 +508,7 @@ impl VehicleController<'_> {
     }
 
     /// The demanded wrench at `(q, v)` with the arm's reference `(q_r, q̇_r, q̈_r)`; `r` the
-    /// rotation of `q`'s quaternion.
+    /// rotation of `q`'s quaternion, `xf` the joints' placements at `q` (the tick's, [`place_joints`]).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn command(
