@@ -28,7 +28,7 @@
 //! Thrust allocation is the weighted least-norm solution of `B f = τ_v`, thrusters that
 //! saturate fixed at their limit and the rest solved again.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, DVectorView, DVectorViewMut};
 
 use super::control::{Ahead, ControllerState};
 use super::reference::SampleRefs;
@@ -183,17 +183,7 @@ impl Allocation {
         let m = self.weight.len();
         // every thruster free, the kept solution: done unless a thrust is beyond a limit (the
         // first round below, without its allocations)
-        // (by columns, `f += S e_r τ_r`: the few numbers in a loop the compiler writes out, where
-        // a general matrix product of dynamic sizes costs more than its arithmetic)
-        out.iter_mut().for_each(|f| *f = 0.0);
-        if m == 0 {
-            return;
-        }
-        for (col, t) in self.all_free.as_slice().chunks_exact(m).zip(tau) {
-            for (f, s) in out.iter_mut().zip(col) {
-                *f += s * t;
-            }
-        }
+        self.all_free.mul_to(&DVectorView::from_slice(tau, 6), &mut DVectorViewMut::from_slice(out, m));
         if out.iter().zip(self.min.iter().zip(&self.max)).all(|(f, (lo, hi))| f >= lo && f <= hi) {
             return;
         }
@@ -307,13 +297,12 @@ impl Chart {
     }
 
     /// The vehicle's pose at chart coordinates `ξ = y[0..6]` as a pose, `(R_c Exp(θ), p_c + δp)`:
-    /// what the dynamics take, without the quaternion's round trip. `centre`: `ξ` is zero
-    /// (the tick's own evaluation, once recentred), the rotation the centre's.
+    /// what the dynamics take, without the quaternion's round trip.
     #[inline(always)]
-    fn base(&self, y: &[f64], centre: bool) -> Pose {
-        let xi: [f64; 6] = std::array::from_fn(|k| y[k]);
-        let r = if centre { self.rot } else { self.rot.matmul(&rot_exp(&Vec3::new(xi[3], xi[4], xi[5]))) };
-        Pose { r, p: V3([self.p[0] + xi[0], self.p[1] + xi[1], self.p[2] + xi[2]]) }
+    fn base(&self, y: &[f64]) -> Pose {
+        // (at the centre, each tick's first stage, the rotation is the centre's)
+        let r = if y[3..6].iter().all(|&x| x == 0.0) { self.rot } else { self.rot.matmul(&rot_exp(&Vec3::new(y[3], y[4], y[5]))) };
+        Pose { r, p: V3([self.p[0] + y[0], self.p[1] + y[1], self.p[2] + y[2]]) }
     }
 
     /// The vehicle's pose `[p; quaternion]` at chart coordinates `ξ = y[0..6]`.
@@ -418,8 +407,7 @@ impl Rhs for Plant<'_> {
     #[inline(always)]
     fn eval(&mut self, y: &[f64], dy: &mut [f64]) {
         let n = self.n();
-        // (placed: the tick's evaluation, at the chart's centre)
-        let base = self.chart.base(y, self.placed);
+        let base = self.chart.base(y);
         let v = &y[6 + n..12 + 2 * n];
         // τ_0 = B f (or the wrench itself without thrusters) ;  τ_j = u - friction(q̇)
         let w = if self.lag {
@@ -431,9 +419,9 @@ impl Rhs for Plant<'_> {
         for i in 0..n {
             self.tau[6 + i] = self.u[i] - self.actuators[i].friction(v[6 + i]);
         }
-        let vb: [f64; 6] = std::array::from_fn(|k| v[k]);
+        let vb: &[f64; 6] = v[..6].try_into().expect("the base's six entries");
         let placed = std::mem::take(&mut self.placed);
-        aba_floating_at(self.model, &mut self.data, base, &vb, &y[6..6 + n], &v[6..], &self.tau, Some(&self.armature), placed);
+        aba_floating_at(self.model, &mut self.data, base, vb, &y[6..6 + n], &v[6..], &self.tau, Some(&self.armature), placed);
         // δṗ = R v_lin ;  θ̇ = J_r(θ)⁻¹ ω ;  q̇_j = v_j ;  v̇ = ABA ;  ḟ = (f_cmd - f) / T
         let dp = self.data.base_pose.r.mul(&V3([vb[0], vb[1], vb[2]]));
         let dth = jr_inv_mul(&V3([y[3], y[4], y[5]]), &V3([vb[3], vb[4], vb[5]]));
@@ -944,14 +932,14 @@ mod tests {
             let y = [0.01, 0.02, -0.03, th[0], th[1], th[2]];
             let mut q = vec![0.0; 7];
             c.point(&y, 0, &mut q);
-            let (want, got) = (base_pose(&q), c.base(&y, false));
+            let (want, got) = (base_pose(&q), c.base(&y));
             assert!((want.rotation() - got.rotation()).abs().max() < 4e-16, "a = {a}");
             assert_eq!(want.p, got.p, "a = {a}");
         }
         // at the centre the rotation is the centre's, as the series gives it at θ = 0
         let y = [0.0; 6];
-        let (exp, centre) = (c.base(&y, false), c.base(&y, true));
-        assert_eq!((exp.r, exp.p), (centre.r, centre.p));
+        let (exp, centre) = (c.rot.matmul(&rot_exp(&Vec3::zeros())), c.base(&y));
+        assert_eq!((exp, c.p), (centre.r, Vec3::new(centre.p.0[0], centre.p.0[1], centre.p.0[2])));
     }
 
     use crate::sim::{simulate, Controller, Law, Reference};
